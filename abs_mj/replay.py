@@ -100,13 +100,12 @@ def _fmt_cmd(kind: int, value: float) -> str:
 
 
 def _controllers_for(log: RunLog, scenario: Any) -> tuple[list[Any], Any, list[str]]:
-    import controllers as registry
+    from abs_mj.sim import make_controllers
     ctrl = scenario.config["controller"]
     notes: list[str] = []
     wheels = log.wheels
     try:
-        cs = [registry.make(ctrl["name"], params=ctrl["params"]) for _ in wheels]
-        coord = registry.make_coordinator(ctrl["name"], params=ctrl["params"])
+        cs, coord = make_controllers(scenario.config, n_wheels=len(wheels))
     except AbsMjError as exc:
         raise ReplayError(f"{log.path}: cannot build the logged controller {ctrl['name']!r}: {exc}") from None
     logged = log.run_info.get("controller_classes")

@@ -45,7 +45,11 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
     },
     "controller": {
         "name": (str, "none", None, "registered controller (abs-mj list)"),
-        "params": (dict, {}, None, "parameters of the controller's dataclass"),
+        "params": (dict, {}, None, "parameters of the controller's dataclass (over the preset's values)"),
+        "preset": (str, "auto", ("auto", "paper", "full_car"),
+                   "parameter set under params: the paper's values, or the family's full-car set "
+                   "(hydraulic brakes, estimated reference speed; the paper's values where it has none); "
+                   "auto: full_car on the full car, paper on the quarter cars"),
         "reference": (str, "auto", ("auto", "estimator", "true"),
                       "vehicle reference speed the controllers get: estimated from the wheel speeds and "
                       "the accelerometer, or the true speed (auto: estimator on the full car, true speed "

@@ -92,7 +92,11 @@ def build_parts(scenario: Scenario) -> Parts:
                                 f"(uses {list(road.friction.surfaces)})")
     vehicle = cfg["vehicle"]
     brake_params = brakes_mod.make_brakes(cfg["brakes"], where=src)
-    controller_registry.make(cfg["controller"]["name"], params=cfg["controller"]["params"],
+    try:
+        preset = controller_registry.resolve_preset(cfg["controller"]["preset"], vehicle_model=vehicle["model"])
+    except ParameterError as exc:
+        raise ScenarioError(f"{src}: {exc}") from None
+    controller_registry.make(cfg["controller"]["name"], params=cfg["controller"]["params"], preset=preset,
                              where=f"{src}: controller")
     return Parts(model_file=str(model_path(vehicle["model"])), road=road, surfaces=surfaces,
                  tyre=TyreParams(**cfg["tyre"]), aero=AeroParams(**cfg["aero"]), brake_params=brake_params,
@@ -167,6 +171,28 @@ class RunResult:
 _settle_cache: dict[tuple, np.ndarray] = {}
 
 
+def controller_preset(cfg: Mapping[str, Any]) -> str:
+    """The controller preset a scenario config runs with (``auto`` resolved by the vehicle model)."""
+    return controller_registry.resolve_preset(cfg["controller"]["preset"], vehicle_model=cfg["vehicle"]["model"])
+
+
+def make_controllers(cfg: Mapping[str, Any], *, n_wheels: int,
+                     torque_gain_nm_per_pa: Sequence[float] | None = None) -> tuple[list[Any], Any]:
+    """The scenario's per-wheel controllers and its vehicle-level coordinator (or None), with the
+    preset and params of ``cfg["controller"]``. ``torque_gain_nm_per_pa``: the brake calibration
+    per wheel (BrakeSystem.torque_gain_nm_per_pa); None builds it from ``cfg["brakes"]``."""
+    ctrl = cfg["controller"]
+    preset = controller_preset(cfg)
+    if torque_gain_nm_per_pa is None:
+        torque_gain_nm_per_pa = brakes_mod.BrakeSystem(
+            brakes_mod.make_brakes(cfg["brakes"], where="brakes"), n_wheels=n_wheels,
+            dt_s=cfg["sim"]["physics_dt_s"]).torque_gain_nm_per_pa
+    cs = [controller_registry.make(ctrl["name"], params=ctrl["params"], preset=preset) for _ in range(n_wheels)]
+    coord = controller_registry.make_coordinator(ctrl["name"], params=ctrl["params"], preset=preset,
+                                                 torque_gain_nm_per_pa=torque_gain_nm_per_pa)
+    return cs, coord
+
+
 class Simulation:
     """One run of one scenario. ``run()`` may be called once."""
 
@@ -196,9 +222,10 @@ class Simulation:
         n = len(self.wheels)
         self.brakes = brakes_mod.BrakeSystem(parts.brake_params, n_wheels=n, dt_s=cfg["sim"]["physics_dt_s"])
         ctrl = cfg["controller"]
+        self.controller_preset = controller_preset(cfg)
         if controller_factory is None:
-            self.controllers = [controller_registry.make(ctrl["name"], params=ctrl["params"]) for _ in self.wheels]
-            self.coordinator = controller_registry.make_coordinator(ctrl["name"], params=ctrl["params"])
+            self.controllers, self.coordinator = make_controllers(
+                cfg, n_wheels=n, torque_gain_nm_per_pa=self.brakes.torque_gain_nm_per_pa)
         else:
             self.controllers = [controller_factory(k) for k in self.wheels]
             self.coordinator = None
@@ -218,7 +245,7 @@ class Simulation:
             control_path = can_bridge.make_control_path(
                 config=parts.can, controllers=self.controllers, coordinator=self.coordinator,
                 wheels=self.wheels, physics_dt_s=dt, nominal_radius_m=self.nominal_radius_m,
-                seed=cfg["sim"]["seed"], where=f"{scenario.source}: can")
+                seed=cfg["sim"]["seed"], preset=self.controller_preset, where=f"{scenario.source}: can")
             self.controllers = control_path.controllers  # [can.controllers] may replace some
             self.observers.insert(0, control_path)  # first: its finish() fills metrics["can"], closes buses
         elif control_path is None:

@@ -447,12 +447,13 @@ class CanControlPath:
 def make_control_path(*, config: CanConfig, controllers: Sequence[Any], coordinator: Any | None,
                       wheels: tuple[str, ...], physics_dt_s: float, nominal_radius_m: float, seed: int,
                       log_file: str | None = None, frame_listeners: Sequence[FrameListener] = (),
-                      where: str = "can") -> CanControlPath:
+                      preset: str = "paper", where: str = "can") -> CanControlPath:
     """The CAN control path for one run (open the buses with ``reset()``, as the run loop does).
 
     ``controllers`` are the per-wheel controllers in ``wheels`` order (e.g. ``Simulation.controllers``);
     ``[can.controllers]`` assignments replace some of them (the coordinator is then dropped: it is
-    built for one controller family). Controllers with ``needs_truth`` are refused. Errors are
+    built for one controller family); they are built with parameter ``preset`` under their own params.
+    Controllers with ``needs_truth`` are refused. Errors are
     :class:`ScenarioError` naming ``where`` (e.g. ``f"{scenario.source}: can"``).
     """
     import controllers as registry
@@ -468,7 +469,7 @@ def make_control_path(*, config: CanConfig, controllers: Sequence[Any], coordina
             if a.wheel not in wheels:
                 raise ScenarioError(f"{where}.controllers.{a.wheel}: the vehicle has no such wheel; "
                                     f"allowed: {list(wheels)}")
-            ctrls[wheels.index(a.wheel)] = registry.make(a.name, params=a.params,
+            ctrls[wheels.index(a.wheel)] = registry.make(a.name, params=a.params, preset=preset,
                                                          where=f"{where}.controllers.{a.wheel}")
         coordinator = None
     for w, c in zip(wheels, ctrls):

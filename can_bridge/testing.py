@@ -38,20 +38,18 @@ def scenario_wheels(scenario: Any) -> tuple[str, ...]:
 def build_path(scenario: Any, spec: Mapping[str, Any] | None = None, *, log_file: str | None = None,
                frame_listeners: Sequence[Any] = (), seed: int | None = None) -> CanControlPath:
     """The CAN path for a scenario, with its controllers built from the registry."""
-    import controllers as registry
+    from abs_mj.sim import controller_preset, make_controllers
     from abs_mj.tyre_force import TyreParams
 
     cfg = validate(scenario.config.get("can", {}) if spec is None else spec, where=f"{scenario.source}: can")
-    ctrl = scenario.config["controller"]
     wheels = scenario_wheels(scenario)
-    ctrls = [registry.make(ctrl["name"], params=ctrl["params"]) for _ in wheels]
-    coord = registry.make_coordinator(ctrl["name"], params=ctrl["params"])
+    ctrls, coord = make_controllers(scenario.config, n_wheels=len(wheels))
     return make_control_path(config=cfg, controllers=ctrls, coordinator=coord, wheels=wheels,
                              physics_dt_s=scenario.config["sim"]["physics_dt_s"],
                              nominal_radius_m=TyreParams(**scenario.config["tyre"]).unloaded_radius_m,
                              seed=scenario.config["sim"]["seed"] if seed is None else seed,
                              log_file=log_file, frame_listeners=frame_listeners,
-                             where=f"{scenario.source}: can")
+                             preset=controller_preset(scenario.config), where=f"{scenario.source}: can")
 
 
 def run_can(scenario: Any, spec: Mapping[str, Any] | None = None, *, audit: bool = False, **kw: Any) -> tuple[Any, CanControlPath]:

@@ -452,10 +452,17 @@ class AbsCoordinator:
     pulsed increase / hold. A PressureDemand of h is capped at p_l + allowed. A hold or dump of
     h's own controller always passes: the coordinator only ever lowers pressure.
 
-    ``params`` is a RuleBasedParams or any params object carrying some of COORDINATOR_FIELDS.
+    A TorqueDemand of h is capped at ``torque_gain_nm_per_pa[h] (p_l + allowed)`` when the unit is
+    given its brake calibration (torque per wheel-cylinder pressure, Li eq. (18)); without it
+    torque demands pass GMA unchanged (select-low still applies).
+
+    ``params`` is a RuleBasedParams or any params object carrying some of COORDINATOR_FIELDS; the
+    fields it lacks take RuleBasedParams' defaults (select-low and GMA on).
     """
 
-    def __init__(self, params: object = RuleBasedParams()) -> None:
+    def __init__(self, params: object = RuleBasedParams(), *,
+                 torque_gain_nm_per_pa: "tuple[float, ...] | None" = None) -> None:
+        self.torque_gain_nm_per_pa = torque_gain_nm_per_pa
         # Any controller family's params may configure it: the coordinator fields it has
         # (select_low_rear, yaw_moment_delay, gma_*, period_s) override RuleBasedParams' defaults.
         if not isinstance(params, RuleBasedParams):
@@ -522,11 +529,16 @@ class AbsCoordinator:
         cmd = out[h]
         rank = _valve_rank(cmd)
         if rank is None:
-            # A demand controller (PressureDemand): cap its demand instead of switching valves.
+            # A demand controller: cap its demand instead of switching valves.
             cap = p_l + allowed
             if isinstance(cmd, PressureDemand) and cmd.pressure_pa > cap:
                 out[h] = PressureDemand(pressure_pa=cap)
                 self.gma_active[h] = True
+            elif isinstance(cmd, TorqueDemand) and self.torque_gain_nm_per_pa is not None:
+                cap_nm = self.torque_gain_nm_per_pa[h] * cap  # Li eq. (18): T = k p
+                if cmd.torque_nm > cap_nm:
+                    out[h] = TorqueDemand(torque_nm=cap_nm)
+                    self.gma_active[h] = True
             return
         if rank < 0:
             self._was_limited = False
