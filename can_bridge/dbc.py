@@ -5,8 +5,15 @@ say: the rolling counter (4 bits, +1 per frame sent, mod 16) and the checksum. T
 CRC-8 SAE J1850 (polynomial 0x1D, initial value 0xFF, final XOR 0xFF; the CRC of AUTOSAR E2E
 profiles 1 and 2) over the two bytes of the 11-bit identifier (little endian, the "data ID" that
 makes a frame copied onto another identifier fail) followed by every payload byte except the
-CHECKSUM byte. It is computed on the cantools-encoded payload with CHECKSUM = 0; the frame is then
-encoded again by cantools with the CHECKSUM signal set (no byte is packed by hand).
+CHECKSUM byte, computed on the payload with CHECKSUM = 0 and then put into the CHECKSUM signal.
+
+Packing: the DBC (loaded by cantools) is the one definition of every signal. For its messages (all
+little-endian integer signals, no multiplexing) each message is *compiled* once into shifts and
+masks (:class:`_Layout`) that scale with cantools' own conversion objects and apply cantools'
+strict range check, because cantools' general encoder costs ~20 us a frame, a tenth of a control
+period's budget. The compiled path is checked against cantools' encode/decode for every message
+on random and edge values (tests/test_can_dbc.py); a message it cannot compile goes through
+cantools.
 
 ``Codec.check(arbitration_id, data)`` is the receiver's side: it never raises on a malformed frame,
 it returns a :class:`Check` with ``ok`` and, if not ok, the reason (``"unknown_id"``,
@@ -15,6 +22,7 @@ it returns a :class:`Check` with ``ok`` and, if not ok, the reason (``"unknown_i
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
@@ -118,8 +126,73 @@ class Check:
     counter: int | None = None
 
 
+class _Layout:
+    """One message's signals as (name, start bit, bit mask, signed, conversion, min, max, choices):
+    packs and unpacks with integer shifts, scaling through the signal's cantools conversion object
+    (so the raw values round exactly as cantools rounds them) and refusing out-of-range values as
+    cantools' strict mode does. ``None`` from :meth:`compile` when the message has a feature this
+    does not handle (big-endian or float signals, multiplexing): cantools packs those."""
+
+    __slots__ = ("signals", "length", "names")
+
+    def __init__(self, signals: list[tuple[Any, ...]], length: int) -> None:
+        self.signals = signals
+        self.length = length
+        self.names = frozenset(sig[0] for sig in signals)
+
+    @classmethod
+    def compile(cls, message: Any) -> "_Layout | None":
+        if message.is_multiplexed() or not message.signals:
+            return None
+        out = []
+        for sig in message.signals:
+            if sig.byte_order != "little_endian" or sig.is_float or sig.start + sig.length > 8 * message.length:
+                return None
+            conv = sig.conversion
+            tol = abs(conv.scale) * 1e-6  # cantools' strict-mode slack
+            lo = -math.inf if sig.minimum is None else sig.minimum - tol
+            hi = math.inf if sig.maximum is None else sig.maximum + tol
+            choices = frozenset(conv.choices) if conv.choices else frozenset()
+            out.append((sig.name, sig.start, (1 << sig.length) - 1, sig.is_signed, sig.length, conv, lo, hi,
+                        choices))
+        return cls(out, message.length)
+
+    def pack(self, values: Mapping[str, float]) -> int | None:
+        """The payload as a little-endian integer; None if ``values`` do not name exactly the
+        message's signals (cantools then raises its own error)."""
+        if len(values) != len(self.signals) or not self.names.issuperset(values):
+            return None
+        word = 0
+        for name, start, mask, signed, length, conv, lo, hi, choices in self.signals:
+            v = values[name]
+            if lo <= v <= hi:
+                raw = conv.numeric_scaled_to_raw(v)
+            else:  # out of range (or NaN): allowed only as a value-table entry, as in cantools
+                try:
+                    raw = conv.numeric_scaled_to_raw(v)
+                except (ValueError, OverflowError):
+                    return None
+                if raw not in choices:
+                    return None  # cantools raises the EncodeError that names the signal
+            raw = int(raw)
+            if (raw < -(1 << (length - 1)) or raw > (mask >> 1)) if signed else (raw < 0 or raw > mask):
+                return None
+            word |= (raw & mask) << start
+        return word
+
+    def unpack(self, data: bytes) -> dict[str, float]:
+        word = int.from_bytes(data, "little")
+        out = {}
+        for name, start, mask, signed, length, conv, *_ in self.signals:
+            raw = (word >> start) & mask
+            if signed and raw >> (length - 1):
+                raw -= 1 << length
+            out[name] = conv.raw_to_scaled(raw, False)
+        return out
+
+
 class _MessageInfo:
-    __slots__ = ("message", "name", "frame_id", "length", "cs_byte", "id_bytes", "sna")
+    __slots__ = ("message", "name", "frame_id", "length", "cs_byte", "id_bytes", "sna", "layout")
 
     def __init__(self, message: Any) -> None:
         self.message = message
@@ -131,6 +204,7 @@ class _MessageInfo:
             raise ValueError(f"{message.name}: CHECKSUM must be a byte-aligned 8-bit Intel signal")
         self.cs_byte = cs.start // 8
         self.id_bytes = bytes((self.frame_id & 0xFF, (self.frame_id >> 8) & 0xFF))
+        self.layout = _Layout.compile(message)
         # signals with a "signal not available" value: name -> physical value that means SNA
         self.sna: dict[str, float] = {}
         for sig in message.signals:
@@ -198,10 +272,16 @@ class Codec:
         values = {k: float(v) for k, v in signals.items()}  # plain floats (numpy scalars confuse cantools)
         values["COUNTER"] = counter
         values["CHECKSUM"] = 0
-        msg = info.message
-        first = msg.encode(values, strict=True)
-        values["CHECKSUM"] = (self.checksum(name, first) + checksum_offset) % 256
-        return msg.encode(values, strict=True)
+        layout = info.layout
+        word = layout.pack(values) if layout is not None else None
+        if word is None:  # not compiled, or a bad value: cantools packs it, or raises naming it
+            msg = info.message
+            first = msg.encode(values, strict=True)
+            values["CHECKSUM"] = (self.checksum(name, first) + checksum_offset) % 256
+            return msg.encode(values, strict=True)
+        first = word.to_bytes(info.length, "little")
+        cs = (self.checksum(name, first) + checksum_offset) % 256
+        return (word | cs << (8 * info.cs_byte)).to_bytes(info.length, "little")
 
     def clip(self, name: str, signal: str, value: float) -> float:
         lo, hi = self.signal_range(name, signal)
@@ -218,7 +298,10 @@ class Codec:
         if len(data) != info.length:
             return Check(False, "wrong_length", info.name)
         try:
-            signals = info.message.decode(bytes(data), decode_choices=False, scaling=True)
+            if info.layout is not None:
+                signals = info.layout.unpack(bytes(data))
+            else:
+                signals = info.message.decode(bytes(data), decode_choices=False, scaling=True)
         except Exception:  # noqa: BLE001  (cantools raises several types on bad data)
             return Check(False, "decode_error", info.name)
         if int(signals["CHECKSUM"]) != self.checksum(info.name, bytes(data)):

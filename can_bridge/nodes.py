@@ -39,6 +39,7 @@ import numpy as np
 
 from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
 from can_bridge import dbc
+from can_bridge.bus import Frame
 from can_bridge.config import ControllerNodeSettings, HydraulicUnitSettings, SensorFault, SensorSettings
 from can_bridge.dbc import Codec, FaultCode
 from can_bridge.faults import FaultInjector
@@ -152,8 +153,8 @@ class Port:
         return counter
 
     def send_raw(self, arbitration_id: int, data: bytes, t_s: float, *, delay_s: float = 0.0) -> None:
-        msg = can.Message(arbitration_id=arbitration_id, data=data, dlc=len(data), is_extended_id=False,
-                          timestamp=t_s, is_rx=False)
+        msg = Frame(arbitration_id=arbitration_id, data=data, dlc=len(data), is_extended_id=False,
+                    timestamp=t_s, is_rx=False)
         if self.wire is not None:
             self.wire.schedule(self, msg, delay_s)
         else:

@@ -99,3 +99,65 @@ def test_check_rejects_without_raising():
     assert codec.check(0x0B1, good, is_extended_id=True).reason == "extended_id"
     wrong = codec.encode("WHEEL_SPEEDS_REAR", {"WS_RL": 50.0, "WS_RR": 51.0}, counter=3, checksum_offset=7)
     assert codec.check(0x0B1, wrong).reason == "checksum"
+
+
+# -- the compiled packer against cantools (the reference) ------------------------------------------
+
+
+def _cantools_frame(codec: Codec, name: str, values: dict, counter: int, offset: int = 0) -> bytes:
+    """What Codec.encode produced before the compiled layout: two strict cantools encodes."""
+    msg = codec.db.get_message_by_name(name)
+    v = {k: float(x) for k, x in values.items()}
+    v["COUNTER"], v["CHECKSUM"] = counter, 0
+    first = msg.encode(v, strict=True)
+    v["CHECKSUM"] = (codec.checksum(name, first) + offset) % 256
+    return msg.encode(v, strict=True)
+
+
+def _random_values(msg, rng, *, edges: bool) -> dict:
+    out = {}
+    for sig in msg.signals:
+        if sig.name in ("COUNTER", "CHECKSUM"):
+            continue
+        lo, hi = float(sig.minimum), float(sig.maximum)
+        if edges:
+            out[sig.name] = float(rng.choice([lo, hi, 0.0 if lo <= 0.0 <= hi else lo, (lo + hi) / 2]))
+        else:
+            # arbitrary reals, not only grid points, so the rounding of every scaled signal is exercised
+            out[sig.name] = float(rng.uniform(lo, hi))
+    return out
+
+
+@pytest.mark.parametrize("name", [m.name for m in dbc.load_db().messages])
+def test_compiled_layout_matches_cantools_bit_for_bit(name):
+    codec = Codec()
+    info = codec._by_name[name]
+    assert info.layout is not None, f"{name}: every abs-mj message should compile"
+    msg = codec.db.get_message_by_name(name)
+    rng = np.random.default_rng(7)
+    for k in range(600):
+        values = _random_values(msg, rng, edges=k % 3 == 0)
+        counter, offset = int(rng.integers(0, 16)), int(rng.choice([0, 0, 1, 77]))
+        ours = codec.encode(name, values, counter=counter, checksum_offset=offset)
+        assert ours == _cantools_frame(codec, name, values, counter, offset), (name, values)
+        # decode: the same dict, the same types (ints stay ints), for valid and corrupted payloads
+        for data in (ours, bytes(rng.integers(0, 256, size=len(ours), dtype=np.uint8))):
+            ref = msg.decode(data, decode_choices=False, scaling=True)
+            got = info.layout.unpack(data)
+            assert got == ref and [type(x) for x in got.values()] == [type(ref[s]) for s in got]
+
+
+def test_compiled_layout_refuses_what_cantools_refuses():
+    """Bad values fall through to cantools, so the sender gets cantools' own error."""
+    import cantools
+
+    codec = Codec()
+    name = "VEHICLE_DYNAMICS"
+    good = {"ACCEL_X": -5.0, "ACCEL_Y": 0.5, "YAW_RATE": 1.0}
+    for bad in ({**good, "ACCEL_X": 40.0}, {**good, "YAW_RATE": float("nan")}, {"ACCEL_X": 1.0},
+                {**good, "EXTRA": 1.0}):
+        with pytest.raises((cantools.database.EncodeError, ValueError)) as ref:
+            _cantools_frame(codec, name, bad, 0)
+        with pytest.raises((cantools.database.EncodeError, ValueError)) as ours:
+            codec.encode(name, bad, counter=0)
+        assert type(ours.value) is type(ref.value) and str(ours.value) == str(ref.value)

@@ -453,3 +453,27 @@ def test_fuzz_hydraulic_unit():
         c = hu.view.counters
         assert c["handler_error"] == 0
         assert all(hu.fallback) and set(hu.fault_codes) == {FaultCode.COMMAND_TIMEOUT}
+
+
+def test_frame_deep_copy_is_the_messages_deep_copy():
+    """can_bridge.bus.Frame only makes python-can's virtual bus copy faster: same fields, new payload."""
+    import copy
+
+    import can
+
+    from can_bridge.bus import Frame
+
+    kw = dict(timestamp=1.25, arbitration_id=0x110, is_extended_id=False, dlc=8, channel="abs-mj-x",
+              data=bytearray(range(8)), is_rx=True)
+    f, m = Frame(**kw), can.Message(**kw)
+    cf, cm = copy.deepcopy(f), copy.deepcopy(m)
+    assert type(cf) is Frame and isinstance(cf, can.Message)
+    for attr in can.Message.__slots__:
+        if not attr.startswith("__"):
+            assert getattr(cf, attr) == getattr(cm, attr), attr
+    assert cf.data is not f.data and cf.equals(m)
+    f.data[0] = 99
+    assert cf.data[0] == 0  # deep: the receiver's copy does not follow the sender's buffer
+    ch = ["mutable", "channel"]
+    g = copy.deepcopy(Frame(arbitration_id=1, data=b"\x01", channel=ch, is_extended_id=False))
+    assert g.channel == ch and g.channel is not ch
