@@ -71,6 +71,7 @@ from abs_mj.brakes import TorqueDemand
 from abs_mj.errors import ParameterError
 from controllers.base import BrakeCommand, WheelMeasurement, register
 from controllers.estimator import RollingRadiusAdaptation
+from controllers.rule_based import AbsCoordinator
 
 __all__ = [
     "CLASSES",
@@ -95,6 +96,7 @@ __all__ = [
 CLASSES: tuple[str, ...] = ("ZERO", "ZS", "SMALL", "MEDIUM", "LARGE", "VLARGE")
 """The six classes of the appendix, from 'zero' to 'very large' [sure: names; order likely]."""
 UNIVERSE_MAX = 10.0
+_BAR_PA = 1.0e5
 """Every fuzzy variable lives on 0..10 (sec. IV) [sure for torque and output; likely for slip]."""
 _SPACING = UNIVERSE_MAX / (len(CLASSES) - 1)  # 2.0: class centres 0, 2, ..., 10 [likely]
 CENTRES: dict[str, float] = {c: i * _SPACING for i, c in enumerate(CLASSES)}
@@ -557,6 +559,18 @@ class FuzzyMauerParams:
     Fig. 14/15 test uses 0.02 [sure]. 0 = off."""
     noise_seed: int = 0
     """Seed of the measurement noise (with the wheel name): runs are deterministic."""
+    rear_max_torque_nm: float = 0.0
+    """Torque at fuzzy output 10 on a rear wheel [N m]; 0 = ``max_torque_nm`` (Mauer's single wheel).
+    Sec. IV: "10 represents the maximum available braking torque", which on a car differs by axle."""
+    engage_slip: float = 0.0
+    """Full car: the unit leaves the wheel to the driver (command None) until its slip first exceeds
+    this [-], as production units do; 0 = in control from the first sample (Mauer's runs)."""
+    select_low_rear: bool = True
+    """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the torque
+    demands. Nothing on a quarter car (one wheel)."""
+    yaw_moment_delay: bool = True
+    """Vehicle level: cap the high-mu front wheel's torque demand on split mu (GMA, through the brake
+    calibration). Nothing on a quarter car."""
 
     def __post_init__(self) -> None:
         o = "FuzzyMauerParams"
@@ -585,12 +599,45 @@ class FuzzyMauerParams:
             raise ParameterError(f"{o}.adapt_radius: must be true or false, got {self.adapt_radius!r}")
         _check(o, "noise_amplitude", self.noise_amplitude, 0.0, 0.5)
         _check_int(o, "noise_seed", self.noise_seed, 0, 2**63 - 1)
+        _check(o, "rear_max_torque_nm", self.rear_max_torque_nm, 0.0, 1e5)
+        _check(o, "engage_slip", self.engage_slip, 0.0, 1.0)
+        for nm in ("select_low_rear", "yaw_moment_delay"):
+            if not isinstance(getattr(self, nm), bool):
+                raise ParameterError(f"{o}.{nm}: must be true or false, got {getattr(self, nm)!r}")
+
+
+FUZZY_MAUER_FULL_CAR: dict[str, object] = {
+    # Slip classes: Mauer's thresholds sit on his tyre's peaks (dry optimum ~8 %, ice 2 %); this
+    # project's Burckhardt curves peak at 17 % (dry asphalt), 13 % (wet) and 6 % (snow), about twice
+    # as far out, and the full car's measured slip swings +-4 % with the wheel carrier's fore-aft
+    # compliance. So every slip value is doubled: VLARGE (class range 10) at 20 % slip, LARGE (the
+    # dry working point) at 16 %, ZS (ice) at 4 %; inputs clipped at 30 % instead of 15 %.
+    "slip_full_scale": 0.20,
+    "slip_input_max": 0.30,
+    "blockage_slip_dry": 0.28,  # 2 x Mauer's 14 %
+    "blockage_slip_wet": 0.20,  # 2 x our 10 %
+    "blockage_slip_ice": 0.16,  # 2 x our 8 %
+    "recovery_slip": 0.08,      # 2 x 4 %
+    "dry_slip_max": 0.04,       # 2 x 2 %
+    "wet_slip_max": 0.08,       # 2 x 4 %
+    # Torque scale of a rear wheel: "10 represents the maximum available braking torque" (sec. IV),
+    # 1500 N m on Mauer's one wheel and kept for the front wheels. A rear wheel carries about a third
+    # of a front wheel's load in a ~0.9 g stop (models/car.xml: ~1.85 kN vs ~5.5 kN dynamic), so its
+    # available torque is ~1/3: 500 N m (the rear brake's 66 bar proportioned limit, 9.5 N m/bar,
+    # caps it at 627 N m anyway).
+    "rear_max_torque_nm": 500.0,
+    # Hand the wheel to the unit only once it slips (production practice): then the coordinator's
+    # split-mu detection (GMA) sees the low-mu wheel enter control first. 4 % = half of Mauer's dry
+    # 8 % optimum: the 35 ms dead time lets the pedal add ~20 bar after the decision.
+    "engage_slip": 0.04,
+}
 
 
 @register("fuzzy_mauer",
           description="Mauer's fuzzy ABS: road-condition FSM (dry/wet/ice/blockage), 11 Mamdani rules, "
                       "slip prediction over the 35 ms delay, 7-level torque output",
-          paper="Mauer 1995, IEEE Trans. Fuzzy Systems 3(4) (seed 002)", params=FuzzyMauerParams)
+          paper="Mauer 1995, IEEE Trans. Fuzzy Systems 3(4) (seed 002)", params=FuzzyMauerParams,
+          coordinator=AbsCoordinator, presets={"full_car": FUZZY_MAUER_FULL_CAR})
 class FuzzyMauer:
     """Per-wheel fuzzy ABS controller of Mauer 1995 (sec. III-V, appendix). Returns TorqueDemand on
     Mauer's 7 levels; meant for ``[brakes] actuator = "quantised"``."""
@@ -623,6 +670,7 @@ class FuzzyMauer:
         self.fuzzy_out = 0.0
         self.torque_cmd_nm = 0.0
         self.active = 1.0
+        self.engaged = self.params.engage_slip <= 0.0
         self._history: deque[float] = deque(maxlen=max(1, int(round(self.params.prediction_horizon_s / self.params.period_s))))
 
     def _universe(self, slip: float) -> float:
@@ -637,6 +685,10 @@ class FuzzyMauer:
         if m.reference_speed_mps < p.off_speed_mps:
             self.active = 0.0
             return None
+        if not self.engaged:
+            if lam <= p.engage_slip:
+                return None
+            self.engaged = True
         avg = self.predictor.average
         gliss = avg if p.gliss_signal == "average" else lam
         applied = self._history[0] if len(self._history) == self._history.maxlen else 0.0
@@ -644,9 +696,10 @@ class FuzzyMauer:
         out = self.rules.evaluate(gliss=self._universe(gliss), glpred=self._universe(pred), couple=self.couple,
                                   state=state)
         self.fuzzy_out = out
-        tq = quantise_torque(out / UNIVERSE_MAX * p.max_torque_nm, max_torque_nm=p.max_torque_nm, levels=p.levels)
+        full = p.rear_max_torque_nm if (p.rear_max_torque_nm > 0.0 and m.wheel.startswith("r")) else p.max_torque_nm
+        tq = quantise_torque(out / UNIVERSE_MAX * full, max_torque_nm=full, levels=p.levels)
         self.torque_cmd_nm = tq
-        self.couple = tq / p.max_torque_nm * UNIVERSE_MAX
+        self.couple = tq / full * UNIVERSE_MAX
         self._history.append(self.couple)
         return TorqueDemand(torque_nm=tq)
 
@@ -707,6 +760,25 @@ class MauerPiParams:
     noise_amplitude: float = 0.0
     """Slip-measurement noise amplitude, as fuzzy_mauer [-]."""
     noise_seed: int = 0
+    engage_slip: float = 0.0
+    """Full car: the unit leaves the wheel to the driver (command None) until its slip first exceeds
+    this [-], as production units do; 0 = in control from the first sample (Mauer's runs)."""
+    front_torque_per_bar_nm: float = 0.0
+    """Brake calibration the unit knows for a front wheel [N m per bar of wheel-cylinder pressure]
+    (Li eq. (18), brakes.default_front_axle: 24.2). With it the controller reads the torque now in
+    the wheel from the pressure sensor and keeps its integral (and output) within
+    ``windup_margin_bar`` of it (anti-windup behind the hydraulics' dead time and rate limits);
+    0 = unknown (Mauer's torque actuator, no pressure sensor): plain clamping to [0, max]."""
+    rear_torque_per_bar_nm: float = 0.0
+    """As ``front_torque_per_bar_nm`` for a rear wheel (brakes.default_rear_axle: 9.5)."""
+    windup_margin_bar: float = 20.0
+    """How far the demand may lead the measured wheel pressure [bar] (with a calibration only)."""
+    select_low_rear: bool = True
+    """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the torque
+    demands. Nothing on a quarter car (one wheel)."""
+    yaw_moment_delay: bool = True
+    """Vehicle level: cap the high-mu front wheel's torque demand on split mu (GMA, through the brake
+    calibration). Nothing on a quarter car."""
 
     def __post_init__(self) -> None:
         o = "MauerPiParams"
@@ -720,11 +792,48 @@ class MauerPiParams:
             raise ParameterError(f"{o}.adapt_radius: must be true or false, got {self.adapt_radius!r}")
         _check(o, "noise_amplitude", self.noise_amplitude, 0.0, 0.5)
         _check_int(o, "noise_seed", self.noise_seed, 0, 2**63 - 1)
+        _check(o, "engage_slip", self.engage_slip, 0.0, 1.0)
+        _check(o, "front_torque_per_bar_nm", self.front_torque_per_bar_nm, 0.0, 1e4)
+        _check(o, "rear_torque_per_bar_nm", self.rear_torque_per_bar_nm, 0.0, 1e4)
+        _check(o, "windup_margin_bar", self.windup_margin_bar, 0.0, 1e3)
+        for nm in ("select_low_rear", "yaw_moment_delay"):
+            if not isinstance(getattr(self, nm), bool):
+                raise ParameterError(f"{o}.{nm}: must be true or false, got {getattr(self, nm)!r}")
+
+
+MAUER_PI_FULL_CAR: dict[str, object] = {
+    # Loop gain. The slip of a wheel at the friction peak integrates the torque error:
+    # d(lambda)/dt = r dT / (J v), r 0.3 m, J 1.0 kg m^2 (models/car.xml). Mauer's Kp 4000 N m per
+    # unit slip puts the crossover at 4000 x 0.3 / 25 = 48 rad/s at 90 km/h, where the 35 ms dead
+    # time alone costs 96 deg of phase: on the hydraulic car (valve rate limits on top) it cycled
+    # the front wheels between 0 and full pressure and locked them on snow. Kp 1000 puts the
+    # crossover at 12 rad/s (~24 deg of dead-time phase). Ti stays Mauer's grid value 0.1 s.
+    "kp_nm": 1000.0,
+    # Output range: Mauer's actuator stops at 1500 N m, the full car's front brake reaches
+    # 150 bar x 24.2 N m/bar = 3630 N m (brakes.PedalParams, default_front_axle); 1500 N m (62 bar)
+    # is below the ~88 bar a front wheel needs at the dry-asphalt peak.
+    "max_torque_nm": 3630.0,
+    # The unit knows its brake calibration (Li eq. (18): 24.2 / 9.5 N m/bar, front / rear discs of
+    # abs_mj.brakes) and reads the wheel-cylinder pressure: the integral starts at the full pedal
+    # (Mauer's bumpless take-over) but may lead the torque now in the wheel by only 20 bar, what the
+    # inlet valve adds in one dead time. Without it the integral held 1500 N m while the wheel ran
+    # into lock, and the first cycle locked the front wheels for 0.1 s on snow.
+    "front_torque_per_bar_nm": 24.2,
+    "rear_torque_per_bar_nm": 9.5,
+    # Hand the wheel to the unit only once it slips (production practice, and what lets the
+    # coordinator's split-mu detection see the low-mu wheel enter control first): half the 8 %
+    # reference, since the 35 ms dead time lets the pedal add ~20 bar after the decision.
+    "engage_slip": 0.04,
+    # A fixed gain on slip makes the loop faster as 1/v (crossover 120 rad/s at 2.5 m/s, unstable):
+    # below 2.5 m/s (9 km/h, as pi_slip) the driver brakes through.
+    "off_speed_mps": 2.5,
+}
 
 
 @register("mauer_pi",
           description="Mauer's comparison: discrete PI on slip (reference 8 %), torque output 0-1500 N m",
-          paper="Mauer 1995, IEEE Trans. Fuzzy Systems 3(4), sec. VI (seed 002)", params=MauerPiParams)
+          paper="Mauer 1995, IEEE Trans. Fuzzy Systems 3(4), sec. VI (seed 002)", params=MauerPiParams,
+          coordinator=AbsCoordinator, presets={"full_car": MAUER_PI_FULL_CAR})
 class MauerPi:
     """T = Kp (e + (1/Ti) sum e dt), e = slip_ref - slip, clamped to [0, max] with the integral
     clamped too (anti-windup)."""
@@ -741,6 +850,16 @@ class MauerPi:
         self.integral_nm = self.params.max_torque_nm
         self.slip = 0.0
         self.torque_cmd_nm = 0.0
+        self.engaged = self.params.engage_slip <= 0.0
+
+    def _upper_nm(self, m: WheelMeasurement) -> float:
+        """Upper limit of integral and output: the actuator range, and with a brake calibration the
+        torque now in the wheel (k p_w) plus the windup margin."""
+        p = self.params
+        k = p.rear_torque_per_bar_nm if m.wheel.startswith("r") else p.front_torque_per_bar_nm
+        if k <= 0.0:
+            return p.max_torque_nm
+        return min(p.max_torque_nm, k * (m.wheel_pressure_pa / _BAR_PA + p.windup_margin_bar))
 
     def step(self, m: WheelMeasurement) -> BrakeCommand:
         p = self.params
@@ -748,11 +867,16 @@ class MauerPi:
         self.slip = lam
         if m.reference_speed_mps < p.off_speed_mps:
             return None
+        if not self.engaged:
+            if lam <= p.engage_slip:
+                return None
+            self.engaged = True
+        hi = self._upper_nm(m)
         e = p.slip_ref - lam
         integ = self.integral_nm + p.kp_nm * p.period_s / p.ti_s * e
-        integ = min(max(integ, 0.0), p.max_torque_nm)
+        integ = min(max(integ, 0.0), hi)
         self.integral_nm = integ
-        tq = min(max(p.kp_nm * e + integ, 0.0), p.max_torque_nm)
+        tq = min(max(p.kp_nm * e + integ, 0.0), hi)
         self.torque_cmd_nm = tq
         return TorqueDemand(torque_nm=tq)
 

@@ -1,0 +1,60 @@
+"""Mauer 1995's controllers (fuzzy_mauer, mauer_pi) on the full car with their ``full_car`` preset
+(resolved by ``controller.preset = "auto"``, no params passed): issue 3's criterion on the
+straight-line, mu-jump and split-mu scenarios of docs/matrix.csv."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import scenarios
+from abs_mj.sim import Simulation
+
+CONTROLLERS = ("fuzzy_mauer", "mauer_pi")
+HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")
+SCENARIOS = (*HOMOGENEOUS, "mu_jump_high_to_low", "mu_jump_low_to_high", "split_mu_100_abs")
+
+
+@pytest.fixture(scope="module")
+def runs():
+    out = {}
+    for name in CONTROLLERS:
+        for sc in SCENARIOS:
+            res = Simulation(scenarios.load(sc).replace(controller={"name": name})).run()
+            out[name, sc] = res
+    return out
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_stops_on_every_scenario_without_error(runs, name):
+    for sc in SCENARIOS:
+        res = runs[name, sc]
+        assert res.error is None, (name, sc, res.error)
+        d = res.metrics["stopping_distance_m"]
+        assert math.isfinite(d), (name, sc)
+        # the locked-wheel 'none' row of docs/matrix.csv stops in 52-279 m (split mu: never)
+        assert d < {"stop_100_snow_abs": 280.0, "mu_jump_high_to_low": 140.0}.get(sc, 100.0), (name, sc, d)
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_no_lock_above_15kmh_on_homogeneous_surfaces(runs, name):
+    for sc in HOMOGENEOUS:
+        lock = runs[name, sc].metrics["lock_time_above_15kmh_s"]
+        assert all(v == 0.0 for v in lock.values()), (name, sc, lock)
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_split_mu_does_not_spin(runs, name):
+    m = runs[name, "split_mu_100_abs"].metrics
+    assert m["max_abs_yaw_rate_dps"] < 30.0, m["max_abs_yaw_rate_dps"]  # today's paper values: 100-118
+
+
+def test_the_preset_resolves_on_the_car_only():
+    from abs_mj.sim import make_controllers
+    car = scenarios.load("stop_100_snow_abs").replace(controller={"name": "mauer_pi"})
+    cs, co = make_controllers(car.config, n_wheels=4)
+    assert cs[0].params.kp_nm == 1000.0 and co is not None
+    quarter = scenarios.load("mauer1995_fig12_smooth_ice")
+    cs, _ = make_controllers(quarter.config, n_wheels=1)
+    assert cs[0].params.slip_full_scale == 0.10 and cs[0].params.engage_slip == 0.0
