@@ -266,14 +266,19 @@ class Simulation:
     def _settle(self) -> None:
         """Static equilibrium at standstill with brakes held.
 
-        The settled pose is cached per (model, tyre, road height, step); the run then always starts
-        from a fresh ``mj_resetData`` with that pose, so a cached and an uncached run are identical
-        bit for bit (no solver warm-start or accumulator carried over from settling).
+        The settled pose is cached per everything that shapes it (vehicle, road heights *and*
+        friction, surfaces, tyre, aero, step, settling time, friction terms): the tyres carry the
+        car's weight at standstill through their friction too, so a pose settled on one surface is
+        not the pose on another, and a run must not depend on what ran before it in the process.
+        The run then always starts from a fresh ``mj_resetData`` with that pose, so a cached and an
+        uncached run are identical bit for bit (no solver warm-start or accumulator carried over).
         """
         m, d, plant = self.model, self.data, self.plant
         cfg = self.cfg
-        key = (repr(sorted(cfg["vehicle"].items())), m.opt.timestep, plant.tyre, cfg["sim"]["settle_s"],
-               repr(cfg["road"].get("height")))
+        sim = cfg["sim"]
+        key = (repr(sorted(cfg["vehicle"].items())), m.opt.timestep, plant.tyre, sim["settle_s"],
+               repr(cfg["road"]), repr(cfg["surfaces"]), repr(cfg["aero"]),
+               sim["friction_speed_term"], sim["friction_load_term"])
         qpos = _settle_cache.get(key)
         if qpos is None:
             mujoco.mj_resetData(m, d)
