@@ -110,10 +110,16 @@ class RuleBasedParams:
     exceed the car's own deceleration on dry asphalt (~1.1-1.2 g) or every firm stop would trigger."""
     accel_threshold_mps2: float = 1.0 * G_MPS2
     """+a [m/s^2]: wheel re-acceleration that ends the recovery hold. REFERENCE.md: about +1 g."""
-    accel_high_threshold_mps2: float = 6.0 * G_MPS2
+    accel_high_threshold_mps2: float = 8.0 * G_MPS2
     """+A [m/s^2]: strong re-acceleration (high mu) that triggers the fast re-apply. REFERENCE.md:
-    about 5-10 g. Measured on this car after a dump: 10-30 g on dry asphalt, 1-2 g on ice, so 6 g
-    tells high from low mu with margin on either side."""
+    about 5-10 g. Measured on this car after a dump: 10-30 g on dry and wet asphalt, 1-2 g on ice.
+    It must also exceed what a low-mu tyre gives a wheel whose cylinder the deep-slip dump has
+    emptied, mu Fz r^2 / J: on snow (peak 0.19) measured up to 6.9 g at 0.4 bar. With the former
+    6 g, snow passed +A in a third of its cycles; the full-rate re-apply then ran on through the
+    35 ms dead time to ~34 bar against a lock pressure of ~9 bar, and below 40 km/h every such
+    cycle locked the front wheels (0.87 s in all from 100 km/h). 8 g: no fast re-apply on snow,
+    dry asphalt +0.4 % (42.0 -> 42.1 m), wet asphalt -1.6 % (57.7 -> 56.8 m), and R13-H
+    z_AL rises on both surfaces (snow 0.151 -> 0.153, wet asphalt 0.676 -> 0.714)."""
     slip_threshold: float = 0.12
     """lambda_1 [-]: slip switching threshold that starts the pressure dump. Below the friction
     peak of dry asphalt (0.17) and close to that of wet asphalt (0.13, REFERENCE.md), so the dump

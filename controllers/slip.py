@@ -40,7 +40,7 @@ from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
 from abs_mj.errors import ParameterError
 from controllers.base import BrakeCommand, WheelMeasurement, register
 from controllers.estimator import G_MPS2, RollingRadiusAdaptation
-from controllers.rule_based import AbsCoordinator
+from controllers.rule_based import AbsCoordinator, _periods
 
 __all__ = ["ConstantSlip", "ConstantSlipParams", "OracleParams", "OracleSlip", "PiSlip", "PiSlipParams"]
 
@@ -143,6 +143,12 @@ class PiSlipParams:
     0.40) loses more (66 %). The measured slip of this plant reads ~0.02 low on the loaded front
     wheels (rolling radius, see RollingRadiusAdaptation), so 0.12 holds them near 0.14. Mauer's fuzzy rules aim at
     7.5-10 % on his dry curve."""
+    min_error_speed_mps: float = 0.0
+    """The slip error is scaled by max(v_ref, this) [m/s]; 0: the paper's e_v = v_ref (lambda - lambda*)
+    at every speed. With e_v the PI's authority over a wheel running into lock shrinks with speed
+    (a locked wheel at v gives e_v = v), while the pressure drop that recovers a wheel past the peak
+    does not, and the wheel's unstable pole past the peak grows as 1 / v. A floor keeps the gains
+    of that speed on the slip below it (full-car preset)."""
     kp_bar_per_mps: float = 3.0
     """Proportional gain [bar per m/s of slip-speed error] (module docstring: ~2x the 1.4 that a
     10 rad/s crossover at the friction peak asks for, because past the peak the wheel is unstable
@@ -186,6 +192,7 @@ class PiSlipParams:
 
     def __post_init__(self) -> None:
         _check_fields(self, {"period_s": (1e-4, 0.05), "target_slip": (0.01, 0.9), "kp_bar_per_mps": (0.0, 1e3),
+                             "min_error_speed_mps": (0.0, 100.0),
                              "ti_s": (1e-3, 100.0), "rear_gain_factor": (0.01, 100.0),
                              "torque_per_bar_nm": (0.1, 1e3), "max_torque_nm": (1.0, 1e5),
                              "windup_margin_bar": (0.0, 250.0), "engage_slip": (0.0, 1.0),
@@ -276,7 +283,7 @@ class PiSlip:
         if self._pid is None:
             self._pid = self._make_pid(m)
         s = self._sense
-        error = s.v_ref * (s.slip - p.target_slip)  # = v_w* - v_w [m/s]
+        error = max(s.v_ref, p.min_error_speed_mps) * (s.slip - p.target_slip)  # = v_w* - v_w [m/s]
         if p.output == "torque":
             u = self._pid.step(error=error, measurement=s.v_wheel, lo=0.0, hi=p.max_torque_nm)
             self.demand = u
@@ -287,10 +294,28 @@ class PiSlip:
         return PressureDemand(pressure_pa=u)
 
 
+PI_SLIP_FULL_CAR = {
+    # The full car measures slip against the estimated reference (controllers.estimator), which
+    # follows the fastest wheel -- itself a braked wheel slipping 3-8 % -- and drifts low while all
+    # four wheels slip (measured on dry asphalt from 100 and 80 km/h: v_ref 0.3-0.7 m/s under the
+    # true speed below 15 m/s); the loaded front radius adds ~0.02. The front slip thus reads
+    # 0.03-0.09 low, and at 0.12 the true slip ran to 0.19-0.23 at 25 km/h, past the dry peak (0.17),
+    # where the wheel locked (0.04 s). 0.10 holds the true slip at ~0.13-0.17, the dry and wet peaks.
+    "target_slip": 0.10,
+    # Below 10 m/s the gains act on 10 m/s x slip error instead of v_ref x slip error: a front wheel
+    # past the dry peak at 7 m/s has an unstable pole of ~30 rad/s (r^2 Fz |dmu/dlambda| / (J v)),
+    # at the limit of what a loop behind the 35 ms dead time can catch, and e_v = v_ref (lambda -
+    # lambda*) would give it only ~18 bar of proportional action at full lock. Measured: with the
+    # floor the front slip stays <= 0.45 above 15 km/h on dry, wet and snow from 80, 100 and 120
+    # km/h (without: 0.73 and full lock); 15 m/s over-gains the loop on snow (wheel locks).
+    "min_error_speed_mps": 10.0,
+}
+"""pi_slip's full-car preset (the paper values stay the defaults, for Mauer's quarter car)."""
+
 register("pi_slip",
          description="Discrete PI slip controller (speed-scaled error, anti-windup), pressure or torque demand",
          paper="Mauer 1995 (PI comparison controller, 5 ms sampling, 35 ms delay)", params=PiSlipParams,
-         coordinator=AbsCoordinator)(PiSlip)
+         coordinator=AbsCoordinator, presets={"full_car": PI_SLIP_FULL_CAR})(PiSlip)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -317,15 +342,35 @@ class ConstantSlipParams:
     off_speed_mps: float = 2.5
     """Below this reference speed [m/s] the driver brakes through."""
     adapt_radius: bool = True
+    """Learn the rolling radius from the first free-rolling samples."""
+    select_low_rear: bool = True
+    """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the valve commands."""
+    yaw_moment_delay: bool = True
+    """Vehicle level: GMA on the high-mu front wheel on split mu (rule_based defaults)."""
+    increase_pulse_s: float = 0.005
+    """Pulsed valves: length of one increase pulse [s] (only with ``increase_hold_s`` > 0)."""
+    increase_hold_s: float = 0.0
+    """Pulsed valves: hold after each increase pulse [s]; 0: the inlet stays open (plain bang-bang)."""
+    decrease_pulse_s: float = 0.005
+    """Pulsed valves: length of one decrease pulse [s] (only with ``decrease_hold_s`` > 0)."""
+    decrease_hold_s: float = 0.0
+    """Pulsed valves: hold after each decrease pulse [s]; 0: the outlet stays open (plain bang-bang)."""
+    deep_slip: float = 1.0
+    """Above this slip [-] the decrease is continuous even when pulsed (1: never): far past the
+    peak every bar left in the cylinder slows the recovery (as RuleBasedParams.deep_slip)."""
 
     def __post_init__(self) -> None:
         _check_fields(self, {"period_s": (1e-4, 0.05), "target_slip": (0.01, 0.9), "band": (0.0, 0.5),
                              "engage_slip": (0.0, 1.0), "engage_decel_mps2": (0.0, 1e3),
-                             "off_speed_mps": (0.0, 20.0)})
+                             "off_speed_mps": (0.0, 20.0), "increase_pulse_s": (0.0, 0.5),
+                             "increase_hold_s": (0.0, 0.5), "decrease_pulse_s": (0.0, 0.5),
+                             "decrease_hold_s": (0.0, 0.5), "deep_slip": (0.0, 1.0)})
 
 
 class ConstantSlip:
-    """Bang-bang slip tracker with a hold band, returning ValveCommands (None until engaged)."""
+    """Bang-bang slip tracker with a hold band, returning ValveCommands (None until engaged).
+    With ``increase_hold_s`` / ``decrease_hold_s`` > 0 the valve opens in pulses (open for the
+    pulse, then hold) while the slip stays outside the band, each train starting with a pulse."""
 
     def __init__(self, params: ConstantSlipParams = ConstantSlipParams()) -> None:
         if not isinstance(params, ConstantSlipParams):
@@ -333,10 +378,15 @@ class ConstantSlip:
         self.params = params
         self.period_s = params.period_s
         self._sense = _SlipSensing.of(params)
+        p = params
+        self._trains = {+1: (max(1, _periods(p.increase_pulse_s, p.period_s)), _periods(p.increase_hold_s, p.period_s)),
+                        -1: (max(1, _periods(p.decrease_pulse_s, p.period_s)), _periods(p.decrease_hold_s, p.period_s))}
         self.reset()
 
     def reset(self) -> None:
         self._sense.reset()
+        self._region = 0  # +1 increasing, -1 decreasing, 0 holding in the band
+        self._k = 0  # control periods into the current pulse train
 
     @property
     def slip(self) -> float:
@@ -345,20 +395,56 @@ class ConstantSlip:
     def internals(self) -> dict[str, float]:
         return {"slip": self._sense.slip, "active": float(self._sense.active)}
 
+    def _pulse(self, region: int, open_cmd: ValveCommand) -> ValveCommand:
+        if region != self._region:
+            self._region, self._k = region, 0
+        n_open, n_hold = self._trains[region]
+        k, self._k = self._k, (self._k + 1) % (n_open + n_hold)
+        return open_cmd if k < n_open else _HOLD
+
     def step(self, m: WheelMeasurement) -> BrakeCommand:
         if not self._sense.sense(m):
             return None
         p = self.params
         lam = self._sense.slip
         if lam > p.target_slip + p.band:
-            return _DECREASE
+            if lam > p.deep_slip:
+                self._region = -1
+                self._k = 0
+                return _DECREASE
+            return self._pulse(-1, _DECREASE)
         if lam < p.target_slip - p.band:
-            return _INCREASE
+            return self._pulse(+1, _INCREASE)
+        self._region = 0
         return _HOLD
 
 
+CONSTANT_SLIP_FULL_CAR = {
+    # As PI_SLIP_FULL_CAR: the estimated reference makes the measured front slip read 0.03-0.09 low.
+    "target_slip": 0.10,
+    # Full-rate valves behind the 35 ms dead time (brakes.BrakeParams.dead_time_s) make a limit
+    # cycle far wider than the band: measured on dry asphalt 20 <-> 100 bar and slip 0 <-> 0.33
+    # (51.3 m, no better than locked wheels, 52.4 m), on snow 0 <-> 34 bar against a lock pressure of
+    # ~9 bar (front wheels locked 2.0 s). The valves therefore open in pulses and hold while the
+    # dead time passes, as RuleBasedParams' stepped reduction and re-apply: a 10 ms outlet pulse
+    # removes ~25 % of the pressure (Li eq. (17), d ln p / dt ~ -30 1/s), then a 35 ms hold (the dead
+    # time) lets the decision see it;
+    "decrease_pulse_s": 0.010,
+    "decrease_hold_s": 0.035,
+    # a 5 ms inlet pulse per 35 ms (duty 1/7, RuleBasedParams.step_hold_s) keeps the overshoot past
+    # the lock pressure that the dead time lets through to a few bar even on snow (1/4 duty let the
+    # snow front slip swing to 0.65);
+    "increase_pulse_s": 0.005,
+    "increase_hold_s": 0.030,
+    # far past the peak (RuleBasedParams.deep_slip) the outlet stays open: after a high-to-low mu
+    # jump the pressure must fall by ~90 % at once.
+    "deep_slip": 0.30,
+}
+"""constant_slip's full-car preset (its defaults stay the plain full-rate bang-bang)."""
+
 register("constant_slip", description="Bang-bang constant-slip tracker with a hold band (valve commands)",
-         paper="baseline", params=ConstantSlipParams)(ConstantSlip)
+         paper="baseline", params=ConstantSlipParams, coordinator=AbsCoordinator,
+         presets={"full_car": CONSTANT_SLIP_FULL_CAR})(ConstantSlip)
 
 
 # ---------------------------------------------------------------------------------------------
