@@ -94,6 +94,8 @@ from dataclasses import dataclass
 from abs_mj.brakes import TorqueDemand
 from abs_mj.errors import ParameterError
 from controllers.base import BrakeCommand, WheelMeasurement, register
+from controllers.estimator import RollingRadiusAdaptation
+from controllers.rule_based import AbsCoordinator
 
 __all__ = [
     "DashModel",
@@ -313,6 +315,30 @@ class SmcDashParams:
     min_speed_mps: float = 1.0
     """ABS cut-out speed [m/s]: below it the controller returns None (the driver's pedal reaches the
     actuator; the wheel may lock at walking pace) [ours; slip is undefined at v = 0]."""
+    bandwidth_radps: float = 0.0
+    """Largest loop gain K / phi of the boundary layer [rad/s]; 0 = off (a fixed phi, the paper's
+    runs). With it the layer widens to phi = max(phi, K / bandwidth), Slotine & Li's balance
+    condition (ref. [10], sec. 7.2: K / phi = lambda, the bandwidth the unmodelled actuator
+    dynamics allow). Needed behind a hydraulic brake's dead time, where K / phi of a fixed layer
+    (K ~ 1 / x1) is 10-100 times what the loop can take [ours]."""
+    model_at_target: bool = False
+    """Evaluate the model terms f_a, h and their bounds F_a, H of (26), (27), (40) at lambda_d
+    instead of at the measured slip; False = the paper. On a hydraulic brake the measured-slip
+    form closes a positive feedback through the model's tyre slope (d(theta h)/d lambda) that is
+    meant to cancel the tyre's own stiffness; behind a 35 ms dead time it cannot, and the
+    equivalent control swings with every slip ripple. At lambda_d the equivalent control is the
+    adapted torque the road holds at the target slip, and (47) adapts it [ours]."""
+    adapt_radius: bool = False
+    """Take the wheel's circumferential speed as omega times a rolling radius learnt while the wheel
+    rolls freely (controllers.estimator.RollingRadiusAdaptation on ``m.wheel_radius_m``), so that
+    lambda compares it with the estimated reference speed on one calibration; x2 = omega R / r_w.
+    Off = the paper (x2 = omega, v measured) [ours]."""
+    select_low_rear: bool = True
+    """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the torque
+    demands (does nothing on a quarter car)."""
+    yaw_moment_delay: bool = True
+    """Vehicle level: cap the high-mu front wheel's torque demand on split mu (GMA, through the
+    brake calibration; does nothing on a quarter car)."""
 
     def __post_init__(self) -> None:
         o = "SmcDashParams"
@@ -338,6 +364,10 @@ class SmcDashParams:
         _check(o, "max_torque_nm", self.max_torque_nm, 0.0, 1e5, lo_open=True)
         _check(o, "period_s", self.period_s, 0.0, 0.1, lo_open=True)
         _check(o, "min_speed_mps", self.min_speed_mps, 0.0, 30.0)
+        _check(o, "bandwidth_radps", self.bandwidth_radps, 0.0, 1e5)
+        for name in ("model_at_target", "adapt_radius", "select_low_rear", "yaw_moment_delay"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"{o}.{name}: must be true or false, got {getattr(self, name)!r}")
 
     def model(self) -> DashModel:
         return DashModel(m=self.vehicle_mass_kg, j=self.wheel_inertia_kg_m2, r=self.wheel_radius_m,
@@ -374,24 +404,30 @@ class SmcCore:
         self.tb_unclipped = 0.0
         self.fa = 0.0
         self.h = 0.0
+        self.phi = self.params.phi
 
     def update(self, *, x1: float, x2: float, dt: float, adapt: bool = True) -> float:
         p, mdl = self.params, self.model
         lam = slip_ratio(x1, x2)  # (18)
         e = lam - self.lam_d  # lambda_e = lambda - lambda_d (text after (34))
-        fa = mdl.fa(lam, x1, x2)  # (26), nominal = the estimate f_a_hat
-        h = mdl.h(lam, x1)  # (27), h_hat
+        lam_m = self.lam_d if p.model_at_target else lam  # where the model terms are taken (ours)
+        x2_m = (1.0 + lam_m) * x1 if p.model_at_target else x2
+        fa = mdl.fa(lam_m, x1, x2_m)  # (26), nominal = the estimate f_a_hat
+        h = mdl.h(lam_m, x1)  # (27), h_hat
         if p.surface == 35:
             s = sliding_surface_35(lam, self.lam_d)  # (35)
             u_hat = -fa - self.theta * h  # (38), lambda_d_dot = 0
         else:
             s = sliding_surface_36(lam, self.lam_d, self.integral, p.integral_gain)  # (36)
             u_hat = -fa - self.theta * h - p.integral_gain * e  # bracket of (49), lambda_d_dot = 0
-        fa_b = mdl.bound_fa(lam, x1, x2, p.uncertainty)  # (40)
-        h_b = mdl.bound_h(lam, x1, p.uncertainty)  # (40)
+        fa_b = mdl.bound_fa(lam_m, x1, x2_m, p.uncertainty)  # (40)
+        h_b = mdl.bound_h(lam_m, x1, p.uncertainty)  # (40)
         k = gain_k(beta=self.beta, fa_bound=fa_b, h_bound=h_b, theta_max=p.theta_max, eta=p.eta,
                    u_hat=u_hat)  # (45) / (50)
-        u = control_law(b_hat=self.b_hat, u_hat=u_hat, k=k, s=s, phi=p.phi)  # (32), (39), (49)
+        phi = p.phi
+        if p.bandwidth_radps > 0.0 and k / p.bandwidth_radps > phi:
+            phi = k / p.bandwidth_radps  # balance condition K / phi = bandwidth (Slotine & Li 7.2; ours)
+        u = control_law(b_hat=self.b_hat, u_hat=u_hat, k=k, s=s, phi=phi)  # (32), (39), (49)
         tb = x1 * u  # (22): u = T_b / x1
         self.tb_unclipped = tb
         tmax = p.max_torque_nm
@@ -401,14 +437,44 @@ class SmcCore:
                                      lo=p.theta_min, hi=p.theta_max)  # (47)
             self.integral += e * dt  # int_0^t (lambda - lambda_d) dt of (36)
         self.lam, self.s, self.u_hat, self.k, self.u, self.tb, self.fa, self.h = lam, s, u_hat, k, u, tb, fa, h
+        self.phi = phi
         return tb
+
+
+FULL_CAR_PRESET = {
+    # The full car's own Table-1 quantities (models/car.xml), in place of Dash's HEV:
+    "vehicle_mass_kg": 1500.0,  # total mass of the car
+    "wheel_inertia_kg_m2": 1.0,  # wheel + rotor spin inertia
+    "wheel_radius_m": 0.30,  # loaded rolling radius (0.299 m front / 0.304 m rear at static load)
+    "normal_load_n": 4268.0,  # static front wheel load (58 % of 1500 kg g / 2): the axle that brakes most
+    # theta = mu_p F_N(dynamic) / F_N(static) on the front: dry mu_p 1.17 x (4268 + 1500 N of load
+    # transfer at 1 g, h/L = 0.55/2.7) / 4268 = 1.58 -> 1.6, so the adapted torque can reach the peak
+    "theta_max": 1.6,
+    "theta0": 0.3,  # start at a snow-level estimate (snow mu_p 0.19): the first apply cannot overshoot a low-mu road
+    # One fixed target for every road, as pi_slip (0.12: >= 98 % of the peak on dry, wet and snow;
+    # the loaded front wheels read ~0.02 low, so they run near 0.14); the model's peak is put at the
+    # target, so the equivalent control is the torque the road holds there
+    "lambda_d": 0.12,
+    "slip_peak": 0.12,
+    "model_at_target": True,  # see SmcDashParams.model_at_target: no cancellation of the tyre slope through the dead time
+    # Loop gain inside the layer K/phi = 20 rad/s: at the peak the wheel is an integrator, and the 35 ms
+    # dead time plus the ~10 ms valve lag cost 20 x 0.045 s = 52 deg there (the paper's K/phi is 200-1000 rad/s)
+    "bandwidth_radps": 20.0,
+    "integral_gain": 5.0,  # zero of the integral surface (36) a quarter of the crossover: the PI's phase lag stays < 15 deg
+    # (47) is an integrator of s with gain h^2/gamma, h ~ r F_N / (J x1) = 1313 / x1 [1/s]: gamma = 5 keeps
+    # its natural frequency h/sqrt(gamma) below ~30 rad/s (the dead-time limit) down to 20 km/h (x1 = 18.5 rad/s)
+    "gamma": 5.0,
+    "max_torque_nm": 3630.0,  # 150 bar master pressure x 24.2 N m/bar front caliper (the 2000 N m was Dash's motor)
+    "adapt_radius": True,  # the car measures omega only; its slip compares omega R with the estimated v_ref
+}
+"""``smc_dash``'s ``full_car`` preset: Dash's law on the hydraulic full car (each value's reason beside it)."""
 
 
 @register("smc_dash",
           description="Dash & Subudhi 2012 adaptive sliding-mode slip control (lambda_d = 0.2), sat "
                       "boundary layer, adaptive mu_p, gain from (45)/(50); surface = 35 or 36 (integral); "
                       "torque demand for the electric-motor brake",
-          paper=PAPER, params=SmcDashParams)
+          paper=PAPER, params=SmcDashParams, coordinator=AbsCoordinator, presets={"full_car": FULL_CAR_PRESET})
 class SmcDash:
     """Per-wheel controller; returns TorqueDemand (meant for ``[brakes] actuator = "electric_motor"``)."""
 
@@ -416,15 +482,20 @@ class SmcDash:
         self.params = params
         self.period_s = params.period_s
         self.core = SmcCore(params)
+        self.radius = RollingRadiusAdaptation(enabled=params.adapt_radius)
         self.reset()
 
     def reset(self) -> None:
         self.core.reset()
+        self.radius.reset()
         self.frozen = False
 
     def step(self, m: WheelMeasurement) -> BrakeCommand:
         p = self.params
         v = m.vehicle_speed_mps if m.vehicle_speed_mps is not None else m.reference_speed_mps
+        if p.adapt_radius:
+            self.radius.observe(reference_speed_mps=v, wheel_speed_radps=m.wheel_speed_radps,
+                                nominal_radius_m=m.wheel_radius_m, wheel_pressure_pa=m.wheel_pressure_pa)
         if v < p.min_speed_mps:
             # Near standstill the slip is undefined and the loop gain (K ~ 1/x1) outgrows the motor's
             # 22 ms lag: hand the wheel back to the driver (the pedal through the actuator), as a
@@ -433,6 +504,8 @@ class SmcDash:
             return None
         x1 = v / p.wheel_radius_m  # (2): omega_v = v / r_w (Dash assumes v measured, sec. I)
         x2 = m.wheel_speed_radps
+        if p.adapt_radius:  # wheel circumferential speed on the learnt radius, in units of r_w (ours)
+            x2 = m.wheel_speed_radps * self.radius.radius_m(m.wheel_radius_m) / p.wheel_radius_m
         tb = self.core.update(x1=x1, x2=x2, dt=self.period_s)
         return TorqueDemand(-tb if tb < 0.0 else 0.0)  # braking magnitude; T_b > 0 is not realisable
 
@@ -440,4 +513,4 @@ class SmcDash:
         c = self.core
         return {"slip": -c.lam, "lambda": c.lam, "s": c.s, "integral": c.integral, "mu_p_hat": c.theta,
                 "k": c.k, "u_hat": c.u_hat, "u": c.u, "tb_nm": c.tb, "tb_unclipped_nm": c.tb_unclipped,
-                "fa": c.fa, "h": c.h, "frozen": float(self.frozen)}
+                "fa": c.fa, "h": c.h, "phi": c.phi, "frozen": float(self.frozen)}

@@ -90,6 +90,8 @@ from abs_mj.brakes import PressureDemand
 from abs_mj.errors import ParameterError
 from abs_mj.tyre import YI_SLIP_LIMIT, YI_TABLE_I_THETA, yi_peak
 from controllers.base import BrakeCommand, WheelMeasurement, register
+from controllers.estimator import RollingRadiusAdaptation
+from controllers.rule_based import AbsCoordinator
 
 __all__ = [
     "G_MPS2",
@@ -292,9 +294,33 @@ class _YiVehicleParams:
     a usual ABS cut-off; ours)."""
     max_pressure_pa: float = 250e5
     """Clip of the pressure demand [Pa] (ours; the modulator cannot exceed the master anyway)."""
+    normal_load_rear_n: float = 0.0
+    """N [N] of a rear wheel ("rl", "rr"); 0 = ``normal_load_n`` on every wheel (Yi (4): N = m g / 4,
+    the quarter car). A full car's axles carry different static loads (ours)."""
+    load_transfer_n_per_mps2: float = 0.0
+    """Longitudinal load transfer per wheel [N per m/s^2 of deceleration], m h / (2 L): N of a front
+    wheel rises, of a rear wheel falls by this times the measured deceleration; 0 = off (Yi's
+    quarter car has none). The pressure law's a mu term is the tyre torque R N mu / I of *this*
+    wheel, so on a car it needs the wheel's dynamic load (ours)."""
+    adapt_radius: bool = False
+    """Slip from s = v - R_w omega with R_w the rolling radius learnt while the wheel rolls freely
+    (controllers.estimator.RollingRadiusAdaptation on ``m.wheel_radius_m``, the calibration the
+    estimated reference speed is built on) instead of ``wheel_radius_m``, which then serves only the
+    torque terms a = R^2 N / I, e = R / I of (6). False = Yi (v measured, R known; ours)."""
+    select_low_rear: bool = True
+    """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the pressure
+    demands (does nothing on a quarter car)."""
+    yaw_moment_delay: bool = True
+    """Vehicle level: cap the high-mu front wheel's pressure demand on split mu (GMA; nothing on a
+    quarter car)."""
 
     def __post_init__(self) -> None:
         _check("period_s", self.period_s, 0.0, 0.1, lo_open=True)
+        _check("normal_load_rear_n", self.normal_load_rear_n, 0.0, 1e6)
+        _check("load_transfer_n_per_mps2", self.load_transfer_n_per_mps2, 0.0, 1e4)
+        _check_bool("adapt_radius", self.adapt_radius)
+        _check_bool("select_low_rear", self.select_low_rear)
+        _check_bool("yaw_moment_delay", self.yaw_moment_delay)
         _check("wheel_radius_m", self.wheel_radius_m, 0.05, 1.0)
         _check("wheel_inertia_kgm2", self.wheel_inertia_kgm2, 0.0, 100.0, lo_open=True)
         _check("normal_load_n", self.normal_load_n, 0.0, 1e6, lo_open=True)
@@ -347,6 +373,9 @@ class YiAdaptiveParams(_YiVehicleParams):
     kb0_nm_per_pa: float = 1.0e-3
     """Initial estimate of K_b [N m/Pa] (Table I true value 0.9 N m/kPa = 9e-4 N m/Pa, see
     YI_TABLE_I_KB_NM_PER_PA); 11 % high, i.e. the first pressure is on the safe side (ours)."""
+    kb0_rear_nm_per_pa: float = 0.0
+    """Initial K_b estimate of a rear wheel [N m/Pa]; 0 = ``kb0_nm_per_pa`` on every wheel (ours;
+    the projection band of kb_min/max_ratio is taken around the wheel's own initial value)."""
     zeta: float = 0.5
     """zeta of (18) [Pa/(N m) per m^2/s^3] (ours: K_b_hat settles to 0.1 % within a 4 s stop).
     Larger values let the first slip transient (s_tilde ~ -6 m/s, not caused by K_b) drag K_b_hat
@@ -388,6 +417,7 @@ class YiAdaptiveParams(_YiVehicleParams):
         for nm in ("gamma1", "gamma2", "gamma3", "gamma4", "gamma5"):
             _check(nm, getattr(self, nm), 0.0, 1e6)
         _check("kb0_nm_per_pa", self.kb0_nm_per_pa, 0.0, 1.0, lo_open=True)
+        _check("kb0_rear_nm_per_pa", self.kb0_rear_nm_per_pa, 0.0, 1.0)
         _check("zeta", self.zeta, 0.0, 1e9)
         _check("kb_min_ratio", self.kb_min_ratio, 0.0, 1.0, lo_open=True)
         _check("kb_max_ratio", self.kb_max_ratio, 1.0, 1e3)
@@ -418,10 +448,17 @@ class YiIdealPeakSlipParams(_YiVehicleParams):
 
     kb_nm_per_pa: float = YI_TABLE_I_KB_NM_PER_PA
     """The true K_b [N m/Pa] (Table I, read as 0.9 N m/kPa); must match the scenario's brake."""
+    kb_rear_nm_per_pa: float = 0.0
+    """The true K_b of a rear wheel [N m/Pa]; 0 = ``kb_nm_per_pa`` on every wheel (a car's rear
+    calipers are smaller; ours)."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
         _check("kb_nm_per_pa", self.kb_nm_per_pa, 0.0, 1.0, lo_open=True)
+        _check("kb_rear_nm_per_pa", self.kb_rear_nm_per_pa, 0.0, 1.0)
+
+    def kb(self, rear: bool) -> float:
+        return self.kb_rear_nm_per_pa if rear and self.kb_rear_nm_per_pa > 0.0 else self.kb_nm_per_pa
 
 
 # ------------------------------------------------------------------------------------------------
@@ -439,8 +476,25 @@ class _YiBase:
         r, i = p.wheel_radius_m, p.wheel_inertia_kgm2
         self.a = r * r * p.normal_load_n / i  # Yi (6): a = R^2 m g / (4 I) = R^2 N / I (sure)
         self.e = r / i  # Yi (6): e = R / I (sure)
+        self.rear = False
+        self.radius = RollingRadiusAdaptation(enabled=p.adapt_radius)
+
+    @staticmethod
+    def _is_rear(m: WheelMeasurement) -> bool:
+        return m.wheel in ("rl", "rr")
+
+    def _normal_load(self, m: WheelMeasurement) -> float:
+        """N of this wheel: Yi's m g / 4, per axle and with load transfer when configured (ours)."""
+        p = self.params
+        rear = self._is_rear(m)
+        n = p.normal_load_rear_n if rear and p.normal_load_rear_n > 0.0 else p.normal_load_n
+        if p.load_transfer_n_per_mps2 > 0.0:
+            dn = p.load_transfer_n_per_mps2 * max(-self.accel, 0.0)
+            n = max(n - dn, 0.1 * n) if rear else n + dn
+        return n
 
     def reset(self) -> None:
+        self.radius.reset()
         self._v_prev: float | None = None
         self._slip_prev = 0.0
         self.v = 0.0
@@ -466,11 +520,20 @@ class _YiBase:
         self._v_prev = v
         self._slip_prev = self.slip
         self.v = v
-        self.s = v - p.wheel_radius_m * m.wheel_speed_radps  # Yi (3): s = v - R omega (certain)
+        r_w = p.wheel_radius_m
+        if p.adapt_radius:  # the learnt rolling radius on the reference speed's calibration (ours)
+            self.radius.observe(reference_speed_mps=v, wheel_speed_radps=m.wheel_speed_radps,
+                                nominal_radius_m=m.wheel_radius_m, wheel_pressure_pa=m.wheel_pressure_pa)
+            r_w = self.radius.radius_m(m.wheel_radius_m)
+        self.s = v - r_w * m.wheel_speed_radps  # Yi (3): s = v - R omega (certain)
         self.slip = self.s / v if v > 1e-3 else 0.0  # Yi: lambda = s / v (certain)
         self.accel = accel
         # Yi (5): v_dot = -c mu - d v^2  ->  mu = -(v_dot + d v^2) / c (sure)
         self.mu = -(accel + p.drag_per_mass_per_m * v * v) / p.g_mps2
+        self.rear = self._is_rear(m)
+        if p.normal_load_rear_n > 0.0 or p.load_transfer_n_per_mps2 > 0.0:
+            r = p.wheel_radius_m
+            self.a = r * r * self._normal_load(m) / p.wheel_inertia_kgm2  # Yi (6) with this wheel's N (ours)
         return not (first and p.accel_source == "speed")
 
     def _pressure(self, mb: float, slip_peak: float, slip_rate: float = 0.0) -> float:
@@ -492,19 +555,62 @@ class _YiBase:
                 "pressure_cmd_pa": self.pressure_pa, "x_mps2": self.x}
 
 
+_FULL_CAR_VEHICLE = {
+    # Yi's vehicle constants for the full car (models/car.xml) instead of the quarter car:
+    "wheel_radius_m": 0.30,  # loaded rolling radius (0.299 m front / 0.304 m rear): R of the torque terms a, e
+    "normal_load_n": 4268.0,  # static front wheel load (58 % of 1500 kg g / 2)
+    "normal_load_rear_n": 3089.0,  # static rear wheel load (42 %)
+    # m h / (2 L) = 1500 kg x 0.55 m / (2 x 2.7 m): at 1 g the front wheel carries 1.5 kN more, the
+    # rear 1.5 kN less; the a mu term of (14) is this wheel's tyre torque R N mu / I
+    "load_transfer_n_per_mps2": 153.0,
+    "adapt_radius": True,  # the car measures omega only: slip against the estimated v_ref on one calibration
+    # s_tilde_dot = -xi s_tilde must release a wheel that the car-average mu of (5) would hold locked
+    # (a locked wheel still sees the car decelerate): 5-10 % feed-forward error on ~1500 N m needs
+    # I xi s_tilde > 150 N m at s_tilde ~ 0.8 v; 20 rad/s x the 35 ms dead time = 0.7 rad is what the loop allows
+    "xi": 20.0,
+}
+"""Shared part of the Yi ``full_car`` presets (each value's reason beside it)."""
+
+YI_ADAPTIVE_FULL_CAR = {
+    **_FULL_CAR_VEHICLE,
+    # the unit's own brake calibration (Li (18), abs_mj.brakes defaults) as the initial K_b: 24.2 N m/bar
+    # front, 9.5 N m/bar rear, instead of Table I's 0.9 N m/kPa (four times the car's front caliper)
+    "kb0_nm_per_pa": 2.42e-4,
+    "kb0_rear_nm_per_pa": 9.5e-5,
+    # Yi's footnote-4 cap of 0.45 is for the Table-I road; this car's tyre curves peak at 0.17 (dry),
+    # 0.13 (wet), 0.06 (snow) (REFERENCE.md) and lose side force past them; with 0.45 the PAA's
+    # flat snow estimate ran the wheels at slip 0.47
+    "slip_limit": 0.2,
+}
+"""``yi_adaptive``'s ``full_car`` preset."""
+
+YI_IDEAL_FULL_CAR = {
+    **_FULL_CAR_VEHICLE,
+    "kb_nm_per_pa": 2.42e-4,  # the true front K_b: 24.2 N m/bar (abs_mj.brakes.default_front_axle)
+    "kb_rear_nm_per_pa": 9.5e-5,  # the true rear K_b: 9.5 N m/bar (default_rear_axle)
+}
+"""``yi_ideal_peak_slip``'s ``full_car`` preset."""
+
+
 @register("yi_adaptive",
           description="Yi 2002: on-line log-linear friction identification (PAA), peak slip capped at 0.45, "
                       "pressure law (14) with adaptive brake gain (18); underestimates peak friction",
-          paper=PAPER, params=YiAdaptiveParams)
+          paper=PAPER, params=YiAdaptiveParams, coordinator=AbsCoordinator,
+          presets={"full_car": YI_ADAPTIVE_FULL_CAR})
 class YiAdaptive(_YiBase):
     """Per-wheel adaptive emergency braking of Yi et al. 2002 (sec. III-V); returns PressureDemand."""
 
     def __init__(self, params: YiAdaptiveParams = YiAdaptiveParams()) -> None:
         super().__init__(params)
         self.params: YiAdaptiveParams = params
-        self._mb_lo = 1.0 / (params.kb_max_ratio * params.kb0_nm_per_pa)
-        self._mb_hi = 1.0 / (params.kb_min_ratio * params.kb0_nm_per_pa)
+        self._set_kb0(params.kb0_nm_per_pa)
         self.reset()
+
+    def _set_kb0(self, kb0: float) -> None:
+        p = self.params
+        self._kb0 = kb0
+        self._mb_lo = 1.0 / (p.kb_max_ratio * kb0)
+        self._mb_hi = 1.0 / (p.kb_min_ratio * kb0)
 
     def reset(self) -> None:
         super().reset()
@@ -512,6 +618,8 @@ class YiAdaptive(_YiBase):
         self.theta = list(p.theta0)
         if p.sign_projection:
             self.theta = lemma4_project(self.theta, p.bound)
+        self._set_kb0(p.kb0_nm_per_pa)
+        self._wheel_known = False
         self.mb = 1.0 / p.kb0_nm_per_pa  # M_b = 1 / K_b (Yi (14))
         self.y_err = 0.0
         self.adapting = False
@@ -521,6 +629,11 @@ class YiAdaptive(_YiBase):
     def step(self, m: WheelMeasurement) -> BrakeCommand:
         p = self.params
         dt = p.period_s
+        if not self._wheel_known:  # the axle's own initial K_b (ours; off unless kb0_rear is set)
+            self._wheel_known = True
+            if self._is_rear(m) and p.kb0_rear_nm_per_pa > 0.0:
+                self._set_kb0(p.kb0_rear_nm_per_pa)
+                self.mb = 1.0 / p.kb0_rear_nm_per_pa
         ready = self._measure(m)
         v = self.v
         # PAA (10) on the sample pair: mu from the difference quotient over the last period is the
@@ -564,7 +677,8 @@ class YiAdaptive(_YiBase):
 @register("yi_ideal_peak_slip",
           description="Reference bound for Yi 2002: pressure law (14) with the true peak slip (plant truth) "
                       "and the true brake gain, no adaptation",
-          paper=PAPER + " (reference bound, not in the paper)", params=YiIdealPeakSlipParams)
+          paper=PAPER + " (reference bound, not in the paper)", params=YiIdealPeakSlipParams,
+          coordinator=AbsCoordinator, presets={"full_car": YI_IDEAL_FULL_CAR})
 class YiIdealPeakSlip(_YiBase):
     """Yi's law (14) tracking the road's true peak slip (``m.true_optimal_slip``) with M_b = 1/K_b."""
 
@@ -578,4 +692,4 @@ class YiIdealPeakSlip(_YiBase):
     def step(self, m: WheelMeasurement) -> BrakeCommand:
         self._measure(m)
         lm = m.true_optimal_slip if m.true_optimal_slip is not None else YI_SLIP_LIMIT
-        return PressureDemand(self._pressure(1.0 / self.params.kb_nm_per_pa, lm))  # Yi (14), M_b known
+        return PressureDemand(self._pressure(1.0 / self.params.kb(self.rear), lm))  # Yi (14), M_b known

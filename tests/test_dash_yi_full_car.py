@@ -1,0 +1,68 @@
+"""smc_dash, yi_adaptive and yi_ideal_peak_slip on the full car with their ``full_car`` presets
+(issue 3): no wheel lock above 15 km/h on the homogeneous roads, a stop on all six scenarios, no
+spin on split mu. The runs use the scenario's default preset resolution (``auto`` -> ``full_car``
+on the car), so the test fails if a preset is lost or broken."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import controllers
+import scenarios
+from abs_mj.sim import Simulation
+
+CONTROLLERS = ("smc_dash", "yi_adaptive", "yi_ideal_peak_slip")
+HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")
+OTHERS = ("mu_jump_high_to_low", "mu_jump_low_to_high", "split_mu_100_abs")
+LOCKED_WHEEL_DRY_M = 52.4  # docs/matrix.csv, controller "none" on dry asphalt
+
+
+@pytest.fixture(scope="module")
+def runs():
+    out = {}
+    for name in CONTROLLERS:
+        for scn in HOMOGENEOUS + OTHERS:
+            sc = scenarios.load(scn).replace(controller={"name": name})
+            out[name, scn] = Simulation(sc).run()
+    return out
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_full_car_preset_is_registered_and_leaves_paper_defaults(name):
+    info = controllers.REGISTRY[name]
+    assert "full_car" in info.presets and info.coordinator is not None
+    paper = controllers.make(name)
+    car = controllers.make(name, preset="full_car")
+    assert paper.params == info.params()  # the paper preset is the dataclass defaults
+    assert car.params != paper.params
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_no_lock_and_a_stop_on_homogeneous_roads(runs, name):
+    for scn in HOMOGENEOUS:
+        r = runs[name, scn]
+        assert r.error is None, (scn, r.error)
+        m = r.metrics
+        assert m["stopped"] and math.isfinite(m["stopping_distance_m"]), scn
+        assert all(v == 0.0 for v in m["lock_time_above_15kmh_s"].values()), (scn, m["lock_time_above_15kmh_s"])
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_stops_on_mu_jumps_and_split_mu(runs, name):
+    for scn in OTHERS:
+        r = runs[name, scn]
+        assert r.error is None, (scn, r.error)
+        assert r.metrics["stopped"] and math.isfinite(r.metrics["stopping_distance_m"]), scn
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_no_spin_on_split_mu(runs, name):
+    # today's matrix: the car without ABS spins at ~240 deg/s; rule_based 18, oracle 28
+    assert runs[name, "split_mu_100_abs"].metrics["max_abs_yaw_rate_dps"] < 30.0
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_dry_stop_beats_locked_wheels(runs, name):
+    assert runs[name, "stop_100_dry_asphalt_abs"].metrics["stopping_distance_m"] < 0.9 * LOCKED_WHEEL_DRY_M
