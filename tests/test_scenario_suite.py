@@ -187,7 +187,25 @@ def test_docs_list_every_scenario_field():
 def test_a_rollover_stops_the_run_with_a_clear_error():
     """A car that rolls over is outside the tyre model: the run ends with an error, keeps what it
     recorded, and does not carry on from a MuJoCo auto-reset."""
-    sc = scenarios.load("split_mu_100_abs").replace(controller={"name": "cosr_afsmc", "params": {}})
-    r = run(sc)
+    class CurbTrip:
+        """At t = 1 s the car is tripped: a roll-rate impulse of 15 rad/s (a curb strike at speed; 8 rad/s rolls it only 28 deg),
+        far past what the 1.55 m track and 0.55 m centre of gravity can recover from."""
+
+        def start(self, sim):
+            self.done = False
+
+        def sample(self, sim, recorder, i):
+            if not self.done and recorder.s["t_s"][i] >= 1.0:
+                sim.data.qvel[3] += 15.0  # free joint: angular velocity about the body x axis
+                self.done = True
+
+        def event(self, sim, t_s, name, detail):
+            pass
+
+        def finish(self, sim, result):
+            pass
+
+    sc = scenarios.load("split_mu_100_abs")
+    r = Simulation(sc, observers=[CurbTrip()]).run()
     assert r.error and "rolled over" in r.error
     assert r.signals["t_s"][-1] > 1.0 and np.all(np.diff(r.signals["t_s"]) > 0)
