@@ -463,12 +463,19 @@ class OracleParams:
     1, a locked wheel; the cap keeps the wheel rolling (Yi, Alvarez, Horowitz 2002 cap their
     peak-slip estimate at 0.45, REFERENCE.md). It is above every other surface's peak (cobblestone
     0.40)."""
-    target_offset: float = -0.04
-    """Added to the true optimal slip [-] (negative: aim left of the peak). At the peak the
-    wheel is marginally stable and past it unstable; behind the 35 ms dead time a PID holds it
-    steadily only on the stable side, and the curve is flat there (dry asphalt: mu(0.13) is
-    99.5 % of the peak). Measured on dry asphalt from 100 km/h: offsets -0.05 / -0.04 / -0.03 /
-    -0.02 stop in 39.70 / 39.58 / 39.78 / 41.18 m; at -0.02 the front slip swings by +-0.17."""
+    target_fraction: float = 0.75
+    """The target is ``target_fraction * optimal slip + target_offset`` [-]: left of the peak in
+    proportion. At the peak the wheel is marginally stable and past it unstable; behind the 35 ms
+    dead time a PID holds it steadily only on the stable side, where the curve is flat: mu at
+    0.75 of the peak slip is 98.6 / 98.8 / 99.4 % of the peak on dry asphalt / wet asphalt / snow.
+    A fixed offset of -0.04 (the earlier default) was as good on dry (39.58 m) but aimed at slip
+    0.02 on snow, 86 % of its peak (peak slip 0.06): measured from 100 km/h on the full car,
+    fraction 0.75 stops in 39.6 / 53.3 / 215.4 m on dry / wet / snow, the -0.04 offset in
+    39.6 / 53.2 / 223.8 m. (0.7: 39.7 / 53.2 / 213.7 m; 0.8: 39.6 / 53.7 / 217.3 m.)"""
+    target_offset: float = 0.0
+    """Added to the scaled optimal slip [-] (negative: further left of the peak). On dry asphalt
+    from 100 km/h, offsets -0.05 / -0.04 / -0.03 / -0.02 from the full peak slip stop in
+    39.70 / 39.58 / 39.78 / 41.18 m; at -0.02 the front slip swings by +-0.17."""
     kp_bar_per_mps: float = 3.0
     """Proportional gain [bar per m/s], front axle (rear x ``rear_gain_factor``); as PiSlipParams."""
     ti_s: float = 0.03
@@ -496,6 +503,7 @@ class OracleParams:
 
     def __post_init__(self) -> None:
         _check_fields(self, {"period_s": (1e-4, 0.05), "max_target_slip": (0.01, 1.0), "target_offset": (-0.5, 0.5),
+                             "target_fraction": (0.1, 1.5),
                              "kp_bar_per_mps": (0.0, 1e3), "ti_s": (1e-3, 100.0), "td_s": (0.0, 1.0),
                              "d_filter_s": (0.0, 1.0), "rear_gain_factor": (0.01, 100.0),
                              "windup_margin_bar": (0.0, 250.0), "engage_slip": (0.0, 1.0),
@@ -536,7 +544,7 @@ class OracleSlip:
         p = self.params
         if m.true_optimal_slip is None:
             raise ParameterError("oracle: the run loop did not supply true_optimal_slip (needs_truth)")
-        target = min(p.max_target_slip, max(0.0, m.true_optimal_slip + p.target_offset))
+        target = min(p.max_target_slip, max(0.0, p.target_fraction * m.true_optimal_slip + p.target_offset))
         self.target = target
         s = self._sense
         s.engage_slip = p.engage_slip * target

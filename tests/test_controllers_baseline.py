@@ -357,7 +357,8 @@ def test_oracle_needs_truth_and_caps_target():
     c.step(meas(t=0.0, v_wheel=25.0, v_ref=25.0, p_bar=0.0, optimal=1.0))  # ice: monotone curve
     assert c.target == pytest.approx(OracleParams().max_target_slip)
     c.step(meas(t=0.005, v_wheel=25.0, v_ref=25.0, p_bar=0.0, optimal=0.17))
-    assert c.target == pytest.approx(0.17 + OracleParams().target_offset)
+    p = OracleParams()
+    assert c.target == pytest.approx(p.target_fraction * 0.17 + p.target_offset)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -456,7 +457,8 @@ def _slip_errors(run, target_of):
 
 def test_pi_and_oracle_hold_slip_near_target(dry_pi, dry_oracle):
     e_pi = _slip_errors(dry_pi, lambda r, i: r.sim.controllers[i].params.target_slip)
-    e_or = _slip_errors(dry_oracle, lambda r, i: 0.17 + r.sim.controllers[i].params.target_offset)
+    e_or = _slip_errors(dry_oracle, lambda r, i: (r.sim.controllers[i].params.target_fraction * 0.17
+                                                  + r.sim.controllers[i].params.target_offset))
     for e in (e_pi, e_or):
         # measured: front median error -0.001 / -0.007, 90th percentile |error| 0.05 / 0.08
         assert np.all(np.abs(np.median(e[:, :2], axis=0)) < 0.02)
@@ -470,7 +472,7 @@ def test_oracle_is_the_bound_on_dry_asphalt(dry_none, dry_rule, dry_pi, dry_orac
     d = {k: r.metrics["stopping_distance_m"] for k, r in
          (("none", dry_none), ("rule_based", dry_rule), ("pi_slip", dry_pi), ("oracle", dry_oracle))}
     # measured: oracle 39.6, pi 39.7, rule_based 42.3, none 52.5 m. The PI's fixed target (0.12)
-    # happens to sit where the oracle aims on dry asphalt (0.17 - 0.04), so the two nearly tie here.
+    # happens to sit where the oracle aims on dry asphalt (0.75 x 0.17), so the two nearly tie here.
     assert d["oracle"] <= min(d["pi_slip"], d["rule_based"], d["none"])
 
 
