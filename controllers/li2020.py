@@ -70,6 +70,15 @@ Not in the paper (our choices, each a parameter, defaults justified where they a
 * mu comes from the accelerometer by default (Li); ``decel_source = "speed"`` differentiates the
   measured vehicle speed instead (the quarter-car models have no accelerometer sensor, so the
   plant reports 0 acceleration there; the Li scenario files use "speed").
+
+On the full car (preset ``full_car``, picked by ``controller.preset = "auto"``; values and reasons
+at ``AFSMC_FULL_CAR`` / ``ESA_FULL_CAR`` / ``COSR_FULL_CAR``): the paper's values are for a quarter
+car whose brake follows the demand at once. Two general switches, off in the paper preset, adapt
+the AFSMC to a brake with dead time and pressure limits: ``anti_windup`` (conditional integration
+of (40), no adaptation (61) into a clipped demand) and ``speed_scaled_error`` (the v-dependence of
+(51) that fixed rule consequents lack). The vehicle-level ``AbsCoordinator`` (rear select-low,
+yaw-moment build-up delay capping the high-mu front wheel's torque demand on split mu) runs on
+the four commands (``select_low_rear`` / ``yaw_moment_delay``; nothing on a quarter car).
 """
 
 from __future__ import annotations
@@ -80,6 +89,7 @@ from dataclasses import dataclass
 from abs_mj.brakes import TorqueDemand
 from abs_mj.errors import ParameterError
 from controllers.base import BrakeCommand, WheelMeasurement, register
+from controllers.rule_based import AbsCoordinator
 
 __all__ = [
     "AFSMC_CENTRES",
@@ -232,6 +242,25 @@ class AfsmcParams:
     """Below this vehicle speed the slip (6) is ill-defined: the controller hands the wheel back to
     the driver (command None, as production ABS does near standstill); our choice, the paper
     does not say."""
+    anti_windup: bool = False
+    """Conditional integration of (40) and (61) (not in the paper, whose brake follows the demand):
+    the integral int Psi e is frozen while s lies beyond the outermost rule centre (|s| >= pi/6,
+    where the fuzzy output (48) is flat) and the error would push it further out, and both the
+    integral and the adaptation (61), (63) are frozen while the torque demand is clipped (at 0 or
+    ``max_torque_nm``) and they would push it further into the clip. Off by default (Li)."""
+    speed_scaled_error: bool = False
+    """Track the speed-scaled slip error e = (v / v_n) (lambda_d - lambda), v_n = ``init_speed_mps``
+    (not in the paper). By (11) the slip answers a torque change with the gain G_p = R / (J v),
+    and the ideal controller (51) multiplies by 1 / G_p ~ v; rule consequents fixed at v_n cannot,
+    so at low speed the loop gain grows as 1 / v. Scaling e by v / v_n gives the fuzzy map the
+    speed dependence of (51) (the slip speed v_w* - v_w = v (lambda - lambda_d) is what a torque
+    moves at a speed-independent rate). Off by default (Li's (38))."""
+    select_low_rear: bool = True
+    """Vehicle level (full car only, ``controllers.rule_based.AbsCoordinator``): both rear wheels get
+    the lower of the two rear torque demands. Nothing on a quarter car."""
+    yaw_moment_delay: bool = True
+    """Vehicle level (full car only): yaw-moment build-up delay (GMA) caps the high-mu front wheel's
+    torque demand on split mu. Nothing on a quarter car."""
 
     def __post_init__(self) -> None:
         o = type(self).__name__
@@ -250,6 +279,9 @@ class AfsmcParams:
         _check(o, "inertia_kgm2", self.inertia_kgm2, 0.0, 100.0, lo_open=True)
         _check(o, "max_torque_nm", self.max_torque_nm, 0.0, 1e5, lo_open=True)
         _check(o, "min_speed_mps", self.min_speed_mps, 0.0, 30.0)
+        for name in ("anti_windup", "speed_scaled_error", "select_low_rear", "yaw_moment_delay"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"controller.{name}: must be true or false, got {getattr(self, name)!r}")
         if self.decel_source not in DECEL_SOURCES:
             raise ParameterError(f"controller.decel_source: must be one of {', '.join(DECEL_SOURCES)}, "
                                  f"got {self.decel_source!r}")
@@ -367,23 +399,35 @@ class Afsmc:
         self.u_fz = 0.0
         self.u_rb = 0.0
         self.u = 0.0
+        self._clip = 0
 
-    def update(self, *, slip_ref: float, slip: float, dt: float, adapt: bool = True) -> float:
+    def update(self, *, slip_ref: float, slip: float, dt: float, adapt: bool = True,
+               speed_mps: float | None = None) -> float:
         p = self.p
         e = slip_ref - slip  # Li eq. (38): e = lambda_d - lambda (sure)
+        if p.speed_scaled_error and speed_mps is not None:
+            e *= speed_mps / p.init_speed_mps  # ours: (51)'s 1 / G_p ~ v (see AfsmcParams.speed_scaled_error)
         ps = psi(e, alpha=p.alpha, beta=p.beta)  # Li eq. (41), reconstructed (moderately sure)
+        clip = self._clip if p.anti_windup else 0  # ours: -1 / +1 while the last output was clipped
         if adapt:
-            self.integral += ps * e * dt  # Li eq. (40): integral term int_0^t Psi e dtau (sure)
+            inc = ps * e * dt  # Li eq. (40): integral term int_0^t Psi e dtau (sure)
+            if p.anti_windup:  # ours: no integration past the fuzzy universe or into a clipped output
+                edge = AFSMC_CENTRES[-1]
+                s_next = e + self.integral + inc
+                if (inc > 0.0 and (s_next > edge or clip > 0)) or (inc < 0.0 and (s_next < -edge or clip < 0)):
+                    inc = 0.0
+            self.integral += inc
         s = e + self.integral  # Li eq. (40): s = e + int Psi e (sure)
         w = memberships(s)  # Li sec. 3.2: five Gaussian sets (fairly sure)
         xi = normalised_weights(w, s=s)  # Li eq. (50) (sure)
         u_fz = sum(t * x for t, x in zip(self.theta, xi))  # Li eq. (48)-(49), (54): theta^T xi (sure)
         u_rb = self.e_hat * _sign(s)  # Li eq. (62): u_rb = E_hat sgn(s) (sign rebuilt from (60); sure)
         u = u_fz + u_rb  # Li eq. (55): u_sf = u_fz + u_rb (sure)
-        if adapt:
+        if adapt and not (clip * s > 0.0):  # ours (anti_windup): no adaptation into a clipped output
             for i, x in enumerate(xi):
                 self.theta[i] += p.eta1 * s * x * dt  # Li eq. (61): theta_hat_dot = eta1 s xi (sure)
             self.e_hat += p.eta2 * abs(s) * dt  # Li eq. (63): E_hat_dot = eta2 |s| (sure)
+        self._clip = -1 if u < 0.0 else (1 if u > p.max_torque_nm else 0)
         self.e, self.psi, self.s = e, ps, s
         self.u_fz, self.u_rb = u_fz, u_rb
         self.u = min(max(u, 0.0), p.max_torque_nm)
@@ -516,6 +560,70 @@ class Msmes(SlidingModeEsa):
 # The three registered controllers
 # ------------------------------------------------------------------------------------------------
 
+# Full-car preset (``controller.preset = "full_car"``, what ``auto`` picks on the full car): the
+# paper's values are for Li's quarter car (m = 400 kg, J = 1 kg m^2) with an ideal hydraulic valve
+# (no dead time, constant master pressure) plus a regenerative brake; this project's full car has a
+# 1500 kg body on four wheels, a 35 ms command dead time (Mauer 1995), the pedal's 0.25 s pressure
+# ramp and a rear proportioning valve.  Each value and why:
+AFSMC_FULL_CAR: dict[str, object] = {
+    # Li's m is the mass one wheel carries (Table 1: 400 kg); the full car puts 1500 kg on four
+    # wheels.  Only the warm start uses it (hold torque of theta(0): 451 instead of 481 N m).
+    "mass_kg": 375.0,
+    # theta_dot = eta1 s xi (61) is a torque rate.  Li's wheel needs at most ~0.7 kN m (mu* 0.6 x
+    # 400 kg x g x 0.3 m); the full car's front wheel ~2.1 kN m on dry asphalt (F_z ~6 kN at 1 g
+    # with load transfer, mu 1.17, R 0.3 m): 3 times Li's, so 3 x 800 reaches it in Li's time.
+    # (800: 53.5 m on dry asphalt, 137 m on mu_jump_high_to_low: the consequents lag the car.)
+    "eta1": 2400.0,
+    # Sliding rate of (52), e_dot = -Psi e with Psi in [beta/2, beta]: Li's 20 1/s (50 ms) is as
+    # fast as this brake's 35 ms dead time plus valve build-up: the loop's crossover (J v / R x Psi
+    # N m per unit slip against the wheel's R / (J v): Psi = 10-20 rad/s) costs 30-60 deg of phase
+    # to the ~45 ms of delay, and the first cycle on dry asphalt overshoots into lock (0.14 s).
+    # 10 1/s halves it (15-30 deg).  It also halves the spread of theta(0) (eq. (51)).
+    "beta": 10.0,
+    # E_hat sgn(s) (62) is a relay: it produces a sliding motion only with an actuator that follows
+    # the sign of s at once.  Behind 35 ms it is a limit cycle of amplitude E_hat, and (63) only
+    # ever increases E_hat: 150 N m at the end of the 17 s snow stop, 60 % of the ~250 N m that
+    # locks a front wheel on snow (and more than ice's ~70 N m).  The fuzzy part alone tracks
+    # (eta2 = 200: 216 m on snow, 104 m on mu_jump_high_to_low against 210 m and 94 m).
+    "eta2": 0.0,
+    # The brake cannot follow the demand (dead time, pedal ramp, master-pressure and proportioning
+    # limits): without it the integral of (40) winds up to s ~ 1.3 while the pressure builds and
+    # carries the wheel into lock (COSR at 0.12 with Li's other values: 0.2 s on dry asphalt),
+    # and to s ~ -0.3 while the demand is clipped at 0, which then holds the brake off for
+    # seconds (without it, the rest of this preset: 62 m on mu_jump_low_to_high, 103 m on split mu).
+    "anti_windup": True,
+    # (51)'s 1 / G_p = J v / R: a fixed fuzzy map has 5x the loop gain at 20 km/h that it has at
+    # 100 km/h (without it: 1.0 s of lock on snow, 0.05 s on wet asphalt).
+    "speed_scaled_error": True,
+}
+ESA_FULL_CAR: dict[str, object] = {
+    **AFSMC_FULL_CAR,
+    # The seeking (23) assumes the AFSMC holds lambda = lambda_d, i.e. the reference moves slower
+    # than the slip loop.  k = 1 1/s moves lambda_d by 0.1 in 0.1 s, faster than this car's slip
+    # loop (0.1-0.2 s) and its 0.25 s pedal ramp: the rising mu of the pressure build-up drove
+    # lambda_d to 0.6-0.9 while the wheel was at 0.05.  k = 0.2 1/s, rho = 0.1 1/s keeps Li's
+    # rho / k = 0.5 of the sliding condition (24) (k = 1, rho = 0.5: 278 m on snow, lock on dry).
+    "k": 0.2,
+    "rho": 0.1,
+    # Search range: the Burckhardt peaks of the project's surfaces lie at slip 0.06-0.17 (REFERENCE.md;
+    # only dry cobblestone peaks at 0.40), so [0.05, 0.2] holds every peak of the test matrix.
+    # Li's 0.02 lets the first overshoot on snow walk lambda_d down to where the tyre carries
+    # almost nothing, and the slow small-error tracking there never climbs back (mass_kg 400:
+    # 59.6 m on mu_jump_low_to_high against 34.6 m with 0.05); above 0.2 every tyre is past its
+    # peak and loses side force (0.95: 0.16 s of rear lock on split mu against 0.03 s).
+    "slip_ref_min": 0.05,
+    "slip_ref_max": 0.2,
+}
+COSR_FULL_CAR: dict[str, object] = {
+    **AFSMC_FULL_CAR,
+    # Li's constant 0.2 sits below the peaks of Li's roads (0.4 on the defined road); this project's
+    # surfaces peak at 0.06-0.17, so 0.2 is past the peak of every one of them (measured: 0.1 s of
+    # lock after the snow -> wet jump and on split mu).  0.12 is the fixed target that serves them
+    # all (>= 97.9 % of peak friction on every surface but dry cobblestone; see
+    # controllers.slip.PiSlipParams.target_slip, the same choice for the PI).
+    "slip_ref": 0.12,
+}
+
 
 class _LiBase:
     """Slip + mu from the measurement, the reference from ``_reference``, torque from the AFSMC."""
@@ -556,7 +664,7 @@ class _LiBase:
         self.slip = (v - m.wheel_speed_radps * p.wheel_radius_m) / v  # Li eq. (6) (sure)
         self.mu = max(0.0, -accel / G_MPS2)  # Li eq. (2), (4): mu = -v_dot / g (sure)
         self.slip_ref = self._reference(self.mu, dt)
-        u = self.afsmc.update(slip_ref=self.slip_ref, slip=self.slip, dt=dt)
+        u = self.afsmc.update(slip_ref=self.slip_ref, slip=self.slip, dt=dt, speed_mps=v)
         return TorqueDemand(u)
 
     def internals(self) -> dict[str, float]:
@@ -569,7 +677,8 @@ class _LiBase:
 
 
 @register("cosr_afsmc", description="Li 2020 comparison: AFSMC tracking a constant slip 0.2 (COSR), torque demand",
-          paper=PAPER, params=CosrAfsmcParams)
+          paper=PAPER, params=CosrAfsmcParams, coordinator=AbsCoordinator,
+          presets={"full_car": COSR_FULL_CAR})
 class CosrAfsmc(_LiBase):
     def __init__(self, params: CosrAfsmcParams = CosrAfsmcParams()) -> None:
         super().__init__(params)
@@ -582,7 +691,8 @@ class CosrAfsmc(_LiBase):
 
 
 @register("esa_afsmc", description="Li 2020 comparison: classic sliding-mode extremum seeking (Fig. 4) + AFSMC",
-          paper=PAPER, params=EsaAfsmcParams)
+          paper=PAPER, params=EsaAfsmcParams, coordinator=AbsCoordinator,
+          presets={"full_car": ESA_FULL_CAR})
 class EsaAfsmc(_LiBase):
     def __init__(self, params: EsaAfsmcParams = EsaAfsmcParams()) -> None:
         self.seeker = self._make_seeker(params)
@@ -609,7 +719,8 @@ class EsaAfsmc(_LiBase):
 
 
 @register("msmes_afsmc", description="Li 2020: modified sliding-mode extremum seeking (indicators 1-3) + AFSMC, "
-          "torque demand (regen/hydraulic split by the brake system)", paper=PAPER, params=MsmesAfsmcParams)
+          "torque demand (regen/hydraulic split by the brake system)", paper=PAPER, params=MsmesAfsmcParams,
+          coordinator=AbsCoordinator, presets={"full_car": ESA_FULL_CAR})
 class MsmesAfsmc(EsaAfsmc):
     def __init__(self, params: MsmesAfsmcParams = MsmesAfsmcParams()) -> None:
         super().__init__(params)
