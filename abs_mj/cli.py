@@ -209,7 +209,9 @@ def _cmd_matrix(args: argparse.Namespace) -> int:
     print("stopping distance [m] / longest total wheel lock above 15 km/h [s] / max |yaw rate| [deg/s]\n")
     print(matrix.markdown(rows))
     locked = matrix.locked_on_homogeneous(rows)
-    print(f"\nlock a wheel above 15 km/h on a homogeneous surface: {', '.join(locked) if locked else 'none'}")
+    print(f"\nABS controllers that lock a wheel above 15 km/h, or do not stop, on a homogeneous surface "
+          f"(dry, wet, snow): {', '.join(locked) if locked else 'none'} (baselines without ABS: "
+          f"{', '.join(matrix.NO_ABS)})")
     return 0
 
 

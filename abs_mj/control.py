@@ -11,6 +11,8 @@ the per-wheel commands for the hydraulic unit, or None when they are unchanged.
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -40,6 +42,10 @@ class Snapshot:
 
 
 class ControlPath(Protocol):
+    """What the run loop steps. ``step`` is called on every physics step k with
+    ``k % call_every_steps == 0`` while braking (a path without the attribute: every step), and
+    returns the new commands or None (unchanged)."""
+
     def reset(self) -> None: ...
 
     def step(self, *, k: int, t_s: float, sense: Callable[[], Snapshot]) -> list[BrakeCommand] | None: ...
@@ -62,6 +68,8 @@ class DirectControl:
         self.controllers = list(controllers)
         self.coordinator = coordinator
         self.steps = list(steps_per_sample)
+        self.call_every_steps = math.gcd(*self.steps) if self.steps else 1
+        """No controller is due between multiples of this: the run loop calls ``step`` only there."""
         self.reference = reference
         self.commands: list[BrakeCommand] = [None] * len(self.controllers)
         self.reference_speed_mps = float("nan")

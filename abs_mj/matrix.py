@@ -59,7 +59,18 @@ def markdown(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
+NO_ABS = ("none", "fixed_pressure")
+"""Baselines without anti-lock control: they lock by design (the locked-wheel reference)."""
+
+
 def locked_on_homogeneous(rows: Sequence[dict[str, Any]], *, limit_s: float = 0.0) -> list[str]:
-    """Controllers that lock a wheel above 15 km/h (total time > limit) on a homogeneous surface."""
-    return sorted({r["controller"] for r in rows if r["scenario"] in HOMOGENEOUS and _lock(r) > limit_s
-                   and r["controller"] != "none"})
+    """ABS controllers (not the NO_ABS baselines) that lock a wheel above 15 km/h (total time >
+    limit) on a homogeneous surface, or whose run there failed or did not stop: issue 3's criterion."""
+    bad = set()
+    for r in rows:
+        if r["scenario"] not in HOMOGENEOUS or r["controller"] in NO_ABS:
+            continue
+        d = r.get("stopping_distance_m", math.nan)
+        if r.get("error") or not (isinstance(d, float) and math.isfinite(d)) or _lock(r) > limit_s:
+            bad.add(r["controller"])
+    return sorted(bad)

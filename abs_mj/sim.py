@@ -372,6 +372,7 @@ class Simulation:
             constraint_work = 0.0
             damping = m.dof_damping
             spin_dofs = [w.spin_dof for w in plant.wheels]
+            n_ctl = max(1, int(getattr(self.control, "call_every_steps", 1)))
             try:
                 for k in range(max_steps + 1):
                     t = d.time
@@ -390,7 +391,7 @@ class Simulation:
                             t_s=t, x_m=float(d.xipos[c][0]), y_m=float(d.xipos[c][1]),
                             yaw_rad=_yaw(d.xquat[c]), speed_mps=self._speed())
                         self._set_steering(self.steering_wheel_rad / ratio)
-                    if braking:
+                    if braking and k % n_ctl == 0:
                         new = self.control.step(k=k, t_s=t, sense=self._sense)
                         if new is not None:
                             commands = new

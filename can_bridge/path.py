@@ -131,6 +131,7 @@ class CanControlPath:
         self._n_p = self._steps(h.pressure_period_s, "hydraulic_unit.pressure_period_s")
         self._n_status = self._steps(h.status_period_s, "hydraulic_unit.status_period_s")
         self._n_coord = min(self.steps)
+        self._n_ctrl_gcd = math.gcd(*self.steps)  # no controller node is due between its multiples
         self.stale_after_s = config.controller.stale_after_s or 1.5 * s.wheel_speed_period_s
         self.command_stale_s = [h.command_stale_s or 1.5 * n * self.dt for n in self.steps]
         self.buses: dict[str, can.BusABC] = {}
@@ -344,8 +345,7 @@ class CanControlPath:
                 if not self.injector.silent(t_s):
                     self._plant_port_raw.send_raw(ident, data, t_s)
         self._exchange(t_s)
-        due = [k % n == 0 for n in self.steps]
-        if any(due):
+        if k % self._n_ctrl_gcd == 0 and any(due := [k % n == 0 for n in self.steps]):
             meas: list[WheelMeasurement | None] = []
             cmds: list[BrakeCommand] = []
             for node, d in zip(self.nodes, due):
