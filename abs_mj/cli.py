@@ -44,9 +44,13 @@ def _cmd_list(args: argparse.Namespace) -> int:
         print(f"  {name:36s} {sc.description}")
         if sc.follows:
             print(f"  {'':36s}   follows: {sc.follows}")
-    print("\nControllers (scenario field controller.name):")
+    print("\nControllers (scenario field controller.name; presets: controller.preset, auto = full_car on "
+          "the full car, paper on the quarter cars):")
     for name, info in sorted(controllers.REGISTRY.items()):
         print(f"  {name:36s} {info.description} [{info.paper}]")
+        if info.presets:
+            for preset, values in info.presets.items():
+                print(f"  {'':36s}   preset {preset}: {', '.join(f'{k} = {v!r}' for k, v in values.items())}")
     return 0
 
 
@@ -157,7 +161,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 def _cmd_certify(args: argparse.Namespace) -> int:
     from abs_mj.regulation import certify
-    rep = certify(args.controller, progress=lambda msg: print(f"  running: {msg}", file=sys.stderr))
+    rep = certify(args.controller, preset=args.preset,
+                  progress=lambda msg: print(f"  running: {msg}", file=sys.stderr))
     print(rep.table())
     return 0 if rep.passed else 1
 
@@ -273,6 +278,8 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(fn=_cmd_info)
     p = sub.add_parser("certify", help="UN ECE R13-H Annex 6 checks for a controller: a pass/fail table")
     p.add_argument("controller", help="registered controller name (abs-mj list)")
+    p.add_argument("--preset", default="auto", choices=("auto", "paper", "full_car"),
+                   help="the controller's parameter set (default auto: its full-car set)")
     p.set_defaults(fn=_cmd_certify)
     p = sub.add_parser("sweep", help="scenarios x controllers x parameter grids, in parallel, to a CSV table")
     p.add_argument("scenario", nargs="+", help="registered scenario names or .toml files")

@@ -85,13 +85,13 @@ class CertificationReport:
 
 def _scenario(*, name: str, friction: dict[str, Any], speed_kmh: float, controller: str,
               params: dict[str, Any] | None = None, driver: dict[str, Any] | None = None,
-              brakes: dict[str, Any] | None = None) -> Scenario:
+              brakes: dict[str, Any] | None = None, preset: str = "auto") -> Scenario:
     return Scenario.from_mapping({
         "brakes": brakes or {},
         "name": name, "description": f"R13-H Annex 6: {name}", "follows": "UN ECE R13-H Annex 6",
         "vehicle": {"model": "car", "initial_speed_kmh": speed_kmh},
         "road": {"friction": friction},
-        "controller": {"name": controller, "params": params or {}},
+        "controller": {"name": controller, "params": params or {}, "preset": preset},
         "driver": {"brake_onset_s": 0.1, "pedal": 1.0, **(driver or {})},
         "sim": {"max_time_s": 20.0, "hold_after_stop_s": 0.0},
     }, source=f"regulation: {name}")
@@ -205,10 +205,12 @@ def k_m(*, k_f: float, k_r: float, z_al: float, veh: VehicleFigures) -> float:
     return (k_f * f_dyn + k_r * r_dyn) / pg
 
 
-def certify(controller: str, *, params: dict[str, Any] | None = None,
+def certify(controller: str, *, params: dict[str, Any] | None = None, preset: str = "auto",
             progress: Callable[[str], None] | None = None) -> CertificationReport:
-    """Run the whole Annex 6 set for one registered controller."""
-    controller_registry.make(controller, params=params)  # fail early on a bad name
+    """Run the whole Annex 6 set for one registered controller (``preset``: its parameter set,
+    as the scenario field controller.preset; auto is the full-car set)."""
+    controller_registry.make(controller, params=params,  # fail early on a bad name or preset
+                             preset=controller_registry.resolve_preset(preset, vehicle_model="car"))
     say = progress or (lambda _msg: None)
     rep = CertificationReport(controller=controller)
     veh = vehicle_figures()
@@ -221,7 +223,8 @@ def certify(controller: str, *, params: dict[str, Any] | None = None,
         kr, _ = axle_k(surface=surface, axle="rear", veh=veh)
         say(f"z_AL on {surface}")
         r = Simulation(_scenario(name=f"z_AL_{surface}", friction={"type": "uniform", "surface": surface},
-                                 speed_kmh=55.0, controller=controller, params=params)).run()
+                                 speed_kmh=55.0, controller=controller, params=params,
+                                 preset=preset)).run()
         z_al = 0.849 / time_between(r, v_hi_kmh=45.0, v_lo_kmh=15.0)
         km = k_m(k_f=kf, k_r=kr, z_al=z_al, veh=veh)
         k_surface[label] = km
@@ -244,7 +247,7 @@ def certify(controller: str, *, params: dict[str, Any] | None = None,
     for name, friction, v, driver in lock_cases:
         say(name)
         r = Simulation(_scenario(name=name, friction=friction, speed_kmh=v, controller=controller,
-                                 params=params, driver=driver)).run()
+                                 params=params, driver=driver, preset=preset)).run()
         rep.checks.append(Check(f"longest lock above 15 km/h [s]: {name}",
                                 longest_lock_s(r, wheels=range(4), min_speed_kmh=15.0), BRIEF_LOCK_S, "<="))
         if name == "low-to-high transition":

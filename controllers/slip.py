@@ -563,5 +563,7 @@ class OracleSlip:
         return PressureDemand(pressure_pa=u)
 
 
-register("oracle", description="Reference bound: PID on the true optimal slip and the true speed (needs truth)",
+register("oracle", description="Reference: PID on 0.75 x the true optimal slip against the true speed (needs truth); "
+                                "a practical bound, not a strict one (on snow, controllers that sit right of the flat "
+                                "peak stop shorter)",
          paper="reference bound (not realisable)", params=OracleParams, coordinator=AbsCoordinator)(OracleSlip)

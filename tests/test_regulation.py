@@ -58,3 +58,19 @@ def test_k_test_finds_the_surface_adhesion():
     peak = tyre.peak(tyre.surface("snow"))[1]
     print(f"k_f on snow {k:.3f} (z_m {z:.3f}), tyre peak {peak:.3f}")
     assert 0.85 * peak < k < 1.02 * peak
+
+
+def test_certify_refuses_an_unknown_preset_before_running():
+    from abs_mj.errors import ParameterError
+    from abs_mj.regulation import certify
+
+    with pytest.raises(ParameterError, match="preset"):
+        certify("rule_based", preset="race")
+
+
+def test_certify_scenarios_carry_the_preset():
+    from abs_mj.regulation import _scenario
+
+    sc = _scenario(name="x", friction={"type": "uniform", "surface": "snow"}, speed_kmh=50.0,
+                   controller="msmes_afsmc", preset="paper")
+    assert sc.config["controller"]["preset"] == "paper"
