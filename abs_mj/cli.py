@@ -307,10 +307,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=_positive_int, default=2)
     p.add_argument("--out", help="also write the rows as CSV")
     p.set_defaults(fn=_cmd_matrix)
-    p = sub.add_parser("bench", help="benchmark every layer against bare mj_step (benchmarks/bench.py)")
-    p.add_argument("rest", nargs=argparse.REMAINDER, help="arguments for benchmarks/bench.py")
-    p.set_defaults(fn=_cmd_bench)
-    args = parser.parse_args(argv)
+    p = sub.add_parser("bench", help="benchmark every layer against bare mj_step (benchmarks/bench.py; "
+                                     "its options, e.g. --seconds 2 --repeat 3, pass through)")
+    p.set_defaults(fn=_cmd_bench, rest=[])
+    # The bench's own arguments (--seconds 2 --repeat 3 ...; see benchmarks/bench.py) pass through
+    # in order: argparse's REMAINDER does not take options after a sub-command.
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        if getattr(args, "fn", None) is not _cmd_bench:
+            parser.error(f"unrecognized arguments: {' '.join(extra)}")
+        args.rest = extra
     try:
         return args.fn(args)
     except AbsMjError as exc:
