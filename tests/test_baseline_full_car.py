@@ -77,3 +77,30 @@ def test_no_lock_above_15kmh_on_homogeneous_surfaces(results, name):
 def test_split_mu_does_not_spin(results, name):
     m = results[name, SPLIT].metrics
     assert m["max_abs_yaw_rate_dps"] < MAX_SPLIT_YAW_DPS, (name, m["max_abs_yaw_rate_dps"])
+
+
+SPEEDS_KMH = (50.0, 130.0)
+"""Initial speeds besides the matrix's 100 km/h: a calibration that holds only at 100 km/h is not one
+(measured clean at 50, 80 and 130 km/h on all three surfaces for the three controllers, and for
+oracle, mauer_pi and yi_adaptive)."""
+
+
+@pytest.fixture(scope="module")
+def other_speeds():
+    out = {}
+    for name in CONTROLLERS:
+        for scn in HOMOGENEOUS:
+            for v in SPEEDS_KMH:
+                sc = scenarios.load(scn).replace(controller={"name": name}, vehicle={"initial_speed_kmh": v})
+                out[name, scn, v] = Simulation(sc).run()
+    return out
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_no_lock_above_15kmh_at_other_initial_speeds(other_speeds, name):
+    for scn in HOMOGENEOUS:
+        for v in SPEEDS_KMH:
+            r = other_speeds[name, scn, v]
+            assert r.error is None and r.metrics["stopped"], (name, scn, v, r.error)
+            locks = r.metrics["lock_time_above_15kmh_s"]
+            assert max(locks.values()) == 0.0, (name, scn, v, locks)
