@@ -73,10 +73,12 @@ Not in the paper (our choices, each a parameter, defaults justified where they a
 
 On the full car (preset ``full_car``, picked by ``controller.preset = "auto"``; values and reasons
 at ``AFSMC_FULL_CAR`` / ``ESA_FULL_CAR`` / ``COSR_FULL_CAR``): the paper's values are for a quarter
-car whose brake follows the demand at once. Two general switches, off in the paper preset, adapt
+car whose brake follows the demand at once. Three general switches, off in the paper preset, adapt
 the AFSMC to a brake with dead time and pressure limits: ``anti_windup`` (conditional integration
-of (40), no adaptation (61) into a clipped demand) and ``speed_scaled_error`` (the v-dependence of
-(51) that fixed rule consequents lack). The vehicle-level ``AbsCoordinator`` (rear select-low,
+of (40), no adaptation (61) into a clipped demand), ``speed_scaled_error`` (the v-dependence of
+(51) that fixed rule consequents lack) and ``unscaled_release`` (that scaling only while the slip
+is below the reference: the wheel's divergence past the peak needs a torque cut per unit slip that
+does not shrink with v). The vehicle-level ``AbsCoordinator`` (rear select-low,
 yaw-moment build-up delay capping the high-mu front wheel's torque demand on split mu) runs on
 the four commands (``select_low_rear`` / ``yaw_moment_delay``; nothing on a quarter car).
 """
@@ -255,6 +257,14 @@ class AfsmcParams:
     so at low speed the loop gain grows as 1 / v. Scaling e by v / v_n gives the fuzzy map the
     speed dependence of (51) (the slip speed v_w* - v_w = v (lambda - lambda_d) is what a torque
     moves at a speed-independent rate). Off by default (Li's (38))."""
+    unscaled_release: bool = False
+    """With ``speed_scaled_error``: scale only a positive error (slip below the reference, torque
+    building) and leave e = lambda_d - lambda < 0 as Li's (38) (not in the paper). Below the
+    reference the tyre is on the stable side of its curve and the 1 / v of (11) is all that
+    changes with speed; past it the slip runs towards and beyond the friction peak, where
+    lambda_dot = R (T - R F_x(lambda)) / (J v) diverges at R^2 |dF_x/dlambda| / (J v): catching it
+    takes a torque cut per unit slip excess of at least R |dF_x/dlambda|, whatever the speed, and
+    the scaled error gives only (v / v_n) of it (0.46 at 50 km/h, 0.14 at 15 km/h). Off by default."""
     select_low_rear: bool = True
     """Vehicle level (full car only, ``controllers.rule_based.AbsCoordinator``): both rear wheels get
     the lower of the two rear torque demands. Nothing on a quarter car."""
@@ -279,7 +289,8 @@ class AfsmcParams:
         _check(o, "inertia_kgm2", self.inertia_kgm2, 0.0, 100.0, lo_open=True)
         _check(o, "max_torque_nm", self.max_torque_nm, 0.0, 1e5, lo_open=True)
         _check(o, "min_speed_mps", self.min_speed_mps, 0.0, 30.0)
-        for name in ("anti_windup", "speed_scaled_error", "select_low_rear", "yaw_moment_delay"):
+        for name in ("anti_windup", "speed_scaled_error", "unscaled_release", "select_low_rear",
+                     "yaw_moment_delay"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"controller.{name}: must be true or false, got {getattr(self, name)!r}")
         if self.decel_source not in DECEL_SOURCES:
@@ -405,7 +416,7 @@ class Afsmc:
                speed_mps: float | None = None) -> float:
         p = self.p
         e = slip_ref - slip  # Li eq. (38): e = lambda_d - lambda (sure)
-        if p.speed_scaled_error and speed_mps is not None:
+        if p.speed_scaled_error and speed_mps is not None and not (p.unscaled_release and e < 0.0):
             e *= speed_mps / p.init_speed_mps  # ours: (51)'s 1 / G_p ~ v (see AfsmcParams.speed_scaled_error)
         ps = psi(e, alpha=p.alpha, beta=p.beta)  # Li eq. (41), reconstructed (moderately sure)
         clip = self._clip if p.anti_windup else 0  # ours: -1 / +1 while the last output was clipped
@@ -595,6 +606,12 @@ AFSMC_FULL_CAR: dict[str, object] = {
     # (51)'s 1 / G_p = J v / R: a fixed fuzzy map has 5x the loop gain at 20 km/h that it has at
     # 100 km/h (without it: 1.0 s of lock on snow, 0.05 s on wet asphalt).
     "speed_scaled_error": True,
+    # ...but only while the slip is below the reference.  Past it the wheel diverges at
+    # R^2 |dF_x/dlambda| / (J v), and the torque cut per unit slip excess that stops it does not
+    # shrink with v.  From 50 km/h on wet asphalt the first build (torque ~1.35 kN m, s ~0.44)
+    # reaches the reference at 21 km/h, where v / v_n = 0.2 let the error move s by only -0.15
+    # while the slip ran from 0.12 to 1 (0.16 s of lock above 15 km/h, esa/msmes 0.06 s).
+    "unscaled_release": True,
 }
 ESA_FULL_CAR: dict[str, object] = {
     **AFSMC_FULL_CAR,
