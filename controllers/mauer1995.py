@@ -565,6 +565,14 @@ class FuzzyMauerParams:
     engage_slip: float = 0.0
     """Full car: the unit leaves the wheel to the driver (command None) until its slip first exceeds
     this [-], as production units do; 0 = in control from the first sample (Mauer's runs)."""
+    dry_torque_scale: float = 1.0
+    """Factor on the torque at fuzzy output 10 (front and rear) while the decision logic says DRY.
+    Sec. IV: "10 represents the maximum available braking torque"; what is available depends on the
+    road the logic has identified [ours]. 1 = one scale for every road (Mauer's runs)."""
+    wet_torque_scale: float = 1.0
+    """As ``dry_torque_scale`` in the WET state."""
+    ice_torque_scale: float = 1.0
+    """As ``dry_torque_scale`` in the ICE and BLOCKAGE states (blockage ends in ICE)."""
     select_low_rear: bool = True
     """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the torque
     demands. Nothing on a quarter car (one wheel)."""
@@ -601,6 +609,8 @@ class FuzzyMauerParams:
         _check_int(o, "noise_seed", self.noise_seed, 0, 2**63 - 1)
         _check(o, "rear_max_torque_nm", self.rear_max_torque_nm, 0.0, 1e5)
         _check(o, "engage_slip", self.engage_slip, 0.0, 1.0)
+        for nm in ("dry_torque_scale", "wet_torque_scale", "ice_torque_scale"):
+            _check(o, nm, getattr(self, nm), 0.01, 100.0)
         for nm in ("select_low_rear", "yaw_moment_delay"):
             if not isinstance(getattr(self, nm), bool):
                 raise ParameterError(f"{o}.{nm}: must be true or false, got {getattr(self, nm)!r}")
@@ -630,6 +640,19 @@ FUZZY_MAUER_FULL_CAR: dict[str, object] = {
     # split-mu detection (GMA) sees the low-mu wheel enter control first. 4 % = half of Mauer's dry
     # 8 % optimum: the 35 ms dead time lets the pedal add ~20 bar after the decision.
     "engage_slip": 0.04,
+    # Torque scale in the ICE (and BLOCKAGE) state: "10 represents the maximum available braking
+    # torque" (sec. IV), and on the road the logic has identified as ice/snow much less is
+    # available. A front wheel on snow carries ~0.19 x ~4.6 kN x 0.3 m = ~260 N m. On 1500 N m the
+    # ice rules' probe (SMALL, 4/10) is the 500 N m level, ~1.9x that; the excess runs the slip up at
+    # r dT / (J v) per second, ~8x per dead time faster at 18 km/h than at 100 km/h, and the wheel
+    # locked within one 35 ms dead time at the end of the 50/80/130 km/h snow stops. x 0.75
+    # (1125 N m, levels of 187.5 N m) makes the working level (ZS) 187.5 N m and the probe 375 N m
+    # (~1.4x the snow peak). Not lower: the ICE -> DRY test ("moderate torque", 3/10 of the scale,
+    # with low slip) must stay above what snow carries, else the probe reads snow as dry (x 0.6:
+    # 270 N m, snow then cycled DRY -> BLOCKAGE and locked). DRY and WET keep Mauer's scale: on the
+    # full car the dry rules' 1250 N m level is the wet-asphalt peak, and the ice probe cannot tell
+    # wet from dry (both < 4 % slip at 375 N m), so a larger dry scale over-brakes wet roads.
+    "ice_torque_scale": 0.75,
 }
 
 
@@ -658,6 +681,7 @@ class FuzzyMauer:
                                    initial_state=RoadState[p.initial_state.upper()])
         self.rules = FuzzyRuleBase()
         self._pct = UNIVERSE_MAX / p.slip_full_scale  # slip [-] -> 0..10 universe
+        self._state_scale = (p.dry_torque_scale, p.wet_torque_scale, p.ice_torque_scale, p.ice_torque_scale)
         self.reset()
 
     def reset(self) -> None:
@@ -669,6 +693,7 @@ class FuzzyMauer:
         self.slip = 0.0
         self.fuzzy_out = 0.0
         self.torque_cmd_nm = 0.0
+        self.full_scale_nm = self.params.max_torque_nm
         self.active = 1.0
         self.engaged = self.params.engage_slip <= 0.0
         self._history: deque[float] = deque(maxlen=max(1, int(round(self.params.prediction_horizon_s / self.params.period_s))))
@@ -697,6 +722,8 @@ class FuzzyMauer:
                                   state=state)
         self.fuzzy_out = out
         full = p.rear_max_torque_nm if (p.rear_max_torque_nm > 0.0 and m.wheel.startswith("r")) else p.max_torque_nm
+        full *= self._state_scale[int(state)]
+        self.full_scale_nm = full
         tq = quantise_torque(out / UNIVERSE_MAX * full, max_torque_nm=full, levels=p.levels)
         self.torque_cmd_nm = tq
         self.couple = tq / full * UNIVERSE_MAX

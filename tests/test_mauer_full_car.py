@@ -1,6 +1,7 @@
 """Mauer 1995's controllers (fuzzy_mauer, mauer_pi) on the full car with their ``full_car`` preset
 (resolved by ``controller.preset = "auto"``, no params passed): issue 3's criterion on the
-straight-line, mu-jump and split-mu scenarios of docs/matrix.csv."""
+straight-line, mu-jump and split-mu scenarios of docs/matrix.csv, and the same no-lock criterion on
+the three surfaces at 50 and 130 km/h (the robustness sweep's speeds the 100 km/h rows do not show)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from abs_mj.sim import Simulation
 CONTROLLERS = ("fuzzy_mauer", "mauer_pi")
 HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")
 SCENARIOS = (*HOMOGENEOUS, "mu_jump_high_to_low", "mu_jump_low_to_high", "split_mu_100_abs")
+OTHER_SPEEDS_KMH = (50.0, 130.0)
 
 
 @pytest.fixture(scope="module")
@@ -23,6 +25,18 @@ def runs():
         for sc in SCENARIOS:
             res = Simulation(scenarios.load(sc).replace(controller={"name": name})).run()
             out[name, sc] = res
+    return out
+
+
+@pytest.fixture(scope="module")
+def speed_runs():
+    out = {}
+    for name in CONTROLLERS:
+        for sc in HOMOGENEOUS:
+            for v in OTHER_SPEEDS_KMH:
+                res = Simulation(scenarios.load(sc).replace(vehicle={"initial_speed_kmh": v},
+                                                            controller={"name": name})).run()
+                out[name, sc, v] = res
     return out
 
 
@@ -45,6 +59,19 @@ def test_no_lock_above_15kmh_on_homogeneous_surfaces(runs, name):
 
 
 @pytest.mark.parametrize("name", CONTROLLERS)
+def test_no_lock_above_15kmh_at_50_and_130_kmh(speed_runs, name):
+    # fuzzy_mauer locked on snow at 50 and 130 km/h (0.12 s / 0.05 s, near 18 km/h) before its ICE
+    # torque scale (FUZZY_MAUER_FULL_CAR["ice_torque_scale"])
+    for sc in HOMOGENEOUS:
+        for v in OTHER_SPEEDS_KMH:
+            res = speed_runs[name, sc, v]
+            assert res.error is None, (name, sc, v, res.error)
+            assert math.isfinite(res.metrics["stopping_distance_m"]), (name, sc, v)
+            lock = res.metrics["lock_time_above_15kmh_s"]
+            assert all(x == 0.0 for x in lock.values()), (name, sc, v, lock)
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
 def test_split_mu_does_not_spin(runs, name):
     m = runs[name, "split_mu_100_abs"].metrics
     assert m["max_abs_yaw_rate_dps"] < 30.0, m["max_abs_yaw_rate_dps"]  # today's paper values: 100-118
@@ -58,3 +85,7 @@ def test_the_preset_resolves_on_the_car_only():
     quarter = scenarios.load("mauer1995_fig12_smooth_ice")
     cs, _ = make_controllers(quarter.config, n_wheels=1)
     assert cs[0].params.slip_full_scale == 0.10 and cs[0].params.engage_slip == 0.0
+    assert cs[0].params.ice_torque_scale == 1.0  # Mauer's one torque scale on every road
+    car = scenarios.load("stop_100_snow_abs").replace(controller={"name": "fuzzy_mauer"})
+    cs, _ = make_controllers(car.config, n_wheels=4)
+    assert cs[0].params.ice_torque_scale == 0.75 and cs[0].params.dry_torque_scale == 1.0
