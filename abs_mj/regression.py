@@ -104,9 +104,12 @@ def compare(key: str, old: dict[str, float], new: dict[str, float],
     for metric, tol in tolerances.items():
         if metric not in old:
             continue
-        a, b = old[metric], new[metric]
-        if a is None or b is None or not (math.isfinite(a) and math.isfinite(b)):
-            if (a is None) != (b is None):
+        # JSON stores a NaN (e.g. the stopping distance of a run that did not stop) as null
+        a = math.nan if old[metric] is None else float(old[metric])
+        b = math.nan if new[metric] is None else float(new[metric])
+        if not (math.isfinite(a) and math.isfinite(b)):
+            same = (math.isnan(a) and math.isnan(b)) or a == b
+            if not same:
                 problems.append(f"{key}: {metric}: old {a}, new {b} (one is not finite)")
             continue
         allowed = max(tol["abs"], tol["rel"] * abs(a))

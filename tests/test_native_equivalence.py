@@ -182,6 +182,11 @@ def _run(monkeypatch, scenario: Scenario, cls: type, feedback: bool = False) -> 
 def _close(a: float, b: float, rtol: float) -> bool:
     if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
         return True
+    if isinstance(a, dict) and isinstance(b, dict):
+        # nested metrics (metrics["can"]); each run opens its virtual bus on a channel of its own
+        return a.keys() == b.keys() and all(k == "channel" or _close(a[k], b[k], rtol) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_close(x, y, rtol) for x, y in zip(a, b))
     if isinstance(a, (int, float)) and isinstance(b, (int, float)):
         return a == b or abs(a - b) <= rtol * max(abs(a), abs(b))
     return a == b
