@@ -307,6 +307,15 @@ class SmcDashParams:
     layer's bandwidth."""
     integral_gain: float = 1.0
     """k_i of (36) [1/s] (1 = the literal (36)) [likely]."""
+    integral_limit: float = 0.0
+    """Anti-windup of (36) [slip]: while the slip error lambda - lambda_d has one sign, the integral
+    term k_i int (lambda - lambda_d) dt may oppose it by at most this (it is clipped there; terms of
+    the error's own sign are not limited); 0 = off (the paper's unbounded integral). During the
+    first apply the slip sits below the target for most of a second; the integral built up then
+    keeps s of the apply's sign until the slip error cancels it, i.e. it holds the brake on until
+    the slip is lambda_d + k_i int, far past the tyre's peak, and on a low wheel speed the wheel
+    locks before the release arrives. The same holds after a release with the signs swapped
+    (holding the brake off) [ours]."""
     max_torque_nm: float = 2000.0
     """|T_b| limit (sec. V: "The breaking torque is limited to 2000 Nm")."""
     period_s: float = 0.001
@@ -361,6 +370,7 @@ class SmcDashParams:
         _check(o, "phi", self.phi, 0.0, 10.0, lo_open=True)
         _check(o, "gamma", self.gamma, 0.0, 1e6, lo_open=True)
         _check(o, "integral_gain", self.integral_gain, 0.0, 1e4)
+        _check(o, "integral_limit", self.integral_limit, 0.0, 1.0)
         _check(o, "max_torque_nm", self.max_torque_nm, 0.0, 1e5, lo_open=True)
         _check(o, "period_s", self.period_s, 0.0, 0.1, lo_open=True)
         _check(o, "min_speed_mps", self.min_speed_mps, 0.0, 30.0)
@@ -436,6 +446,12 @@ class SmcCore:
             self.theta = adapt_theta(self.theta, h_hat=h, s=s, gamma=p.gamma, dt=dt,
                                      lo=p.theta_min, hi=p.theta_max)  # (47)
             self.integral += e * dt  # int_0^t (lambda - lambda_d) dt of (36)
+            if p.integral_limit > 0.0 and p.integral_gain > 0.0:  # anti-windup of (36) (ours; off by default)
+                lim = p.integral_limit / p.integral_gain
+                if e < 0.0 and self.integral > lim:  # slip past the target: the integral may not hold the brake on
+                    self.integral = lim
+                elif e > 0.0 and self.integral < -lim:  # slip short of it: nor hold the brake off
+                    self.integral = -lim
         self.lam, self.s, self.u_hat, self.k, self.u, self.tb, self.fa, self.h = lam, s, u_hat, k, u, tb, fa, h
         self.phi = phi
         return tb
@@ -461,6 +477,11 @@ FULL_CAR_PRESET = {
     # dead time plus the ~10 ms valve lag cost 20 x 0.045 s = 52 deg there (the paper's K/phi is 200-1000 rad/s)
     "bandwidth_radps": 20.0,
     "integral_gain": 5.0,  # zero of the integral surface (36) a quarter of the crossover: the PI's phase lag stays < 15 deg
+    # The integral only has to trim a steady slip offset of a few hundredths (the loaded fronts read ~0.02
+    # low; the +-20 % model error is ~0.03 of slip at the target); 0.1 lets it do that but release the
+    # brake by slip 0.12 + 0.1 = 0.22, just past the dry peak (0.17): without the cap the first apply wound
+    # k_i int up to ~0.35, which held the brake on to slip ~0.4 and locked the fronts from 50 km/h on dry
+    "integral_limit": 0.1,
     # (47) is an integrator of s with gain h^2/gamma, h ~ r F_N / (J x1) = 1313 / x1 [1/s]: gamma = 5 keeps
     # its natural frequency h/sqrt(gamma) below ~30 rad/s (the dead-time limit) down to 20 km/h (x1 = 18.5 rad/s)
     "gamma": 5.0,
