@@ -497,6 +497,12 @@ def _check_int(owner: str, name: str, value: object, lo: int, hi: int) -> None:
         raise ParameterError(f"{owner}.{name}: must be an integer in [{lo}, {hi}], got {value!r}")
 
 
+def _check_bools(owner: str, obj: object, names: tuple[str, ...]) -> None:
+    for nm in names:
+        if not isinstance(getattr(obj, nm), bool):
+            raise ParameterError(f"{owner}.{nm}: must be true or false, got {getattr(obj, nm)!r}")
+
+
 # --------------------------------------------------------------------------------------------
 # fuzzy_mauer
 # --------------------------------------------------------------------------------------------
@@ -603,17 +609,13 @@ class FuzzyMauerParams:
         if self.initial_state not in ("dry", "wet", "ice"):
             raise ParameterError(f"{o}.initial_state: must be one of 'dry', 'wet', 'ice', got {self.initial_state!r}")
         _check(o, "off_speed_mps", self.off_speed_mps, 0.0, 50.0)
-        if not isinstance(self.adapt_radius, bool):
-            raise ParameterError(f"{o}.adapt_radius: must be true or false, got {self.adapt_radius!r}")
         _check(o, "noise_amplitude", self.noise_amplitude, 0.0, 0.5)
         _check_int(o, "noise_seed", self.noise_seed, 0, 2**63 - 1)
         _check(o, "rear_max_torque_nm", self.rear_max_torque_nm, 0.0, 1e5)
         _check(o, "engage_slip", self.engage_slip, 0.0, 1.0)
         for nm in ("dry_torque_scale", "wet_torque_scale", "ice_torque_scale"):
             _check(o, nm, getattr(self, nm), 0.01, 100.0)
-        for nm in ("select_low_rear", "yaw_moment_delay"):
-            if not isinstance(getattr(self, nm), bool):
-                raise ParameterError(f"{o}.{nm}: must be true or false, got {getattr(self, nm)!r}")
+        _check_bools(o, self, ("adapt_radius", "select_low_rear", "yaw_moment_delay"))
 
 
 FUZZY_MAUER_FULL_CAR: dict[str, object] = {
@@ -815,17 +817,13 @@ class MauerPiParams:
         _check(o, "ti_s", self.ti_s, 1e-4, 100.0)
         _check(o, "max_torque_nm", self.max_torque_nm, 1.0, 1e5)
         _check(o, "off_speed_mps", self.off_speed_mps, 0.0, 50.0)
-        if not isinstance(self.adapt_radius, bool):
-            raise ParameterError(f"{o}.adapt_radius: must be true or false, got {self.adapt_radius!r}")
         _check(o, "noise_amplitude", self.noise_amplitude, 0.0, 0.5)
         _check_int(o, "noise_seed", self.noise_seed, 0, 2**63 - 1)
         _check(o, "engage_slip", self.engage_slip, 0.0, 1.0)
         _check(o, "front_torque_per_bar_nm", self.front_torque_per_bar_nm, 0.0, 1e4)
         _check(o, "rear_torque_per_bar_nm", self.rear_torque_per_bar_nm, 0.0, 1e4)
         _check(o, "windup_margin_bar", self.windup_margin_bar, 0.0, 1e3)
-        for nm in ("select_low_rear", "yaw_moment_delay"):
-            if not isinstance(getattr(self, nm), bool):
-                raise ParameterError(f"{o}.{nm}: must be true or false, got {getattr(self, nm)!r}")
+        _check_bools(o, self, ("adapt_radius", "select_low_rear", "yaw_moment_delay"))
 
 
 MAUER_PI_FULL_CAR: dict[str, object] = {
