@@ -620,9 +620,10 @@ class McapLogger:
         self._whl_tmpl = '{"t_s":%r,' + ",".join(f'"{w}":{{{per}}}' for w in self.wheels) + "}"
         self._scalars = [recorder.s[k] for k in scal]
         self._cols = [recorder.w[k] for k in ("omega_radps", "wheel_speed_mps", "radius_m", "slip_x", "slip_y",
-                                              "mu_used", "fx_n", "fy_n", "fz_n", "pressure_pa", "torque_nm",
-                                              "surface")]
+                                              "fx_n", "fy_n", "fz_n", "pressure_pa", "torque_nm", "surface")]
         self._extra_cols = [recorder.w[k] for k in self._extra]
+        derived = getattr(recorder, "DERIVED", ())
+        self._extra_derived = [k for k in self._extra if k in derived]  # filled at the run's end
 
     def _emit(self, cid: int, ns: int, text: str, obj: Callable[[], Any]) -> None:
         if "nan" in text or "inf" in text:  # JSON has no NaN: re-encode with nulls
@@ -660,8 +661,10 @@ class McapLogger:
         vals.append(float(sim.brakes.master_pressure_pa))
         vt = tuple(vals)
         self._emit(self._c_vehicle, ns, self._veh_tmpl % vt, lambda: dict(zip(self._veh_keys, vt)))
-        omega, wspd, radius, sx, sy, mu, fx, fy, fz, pres, torq, surf = [c_[i].tolist() for c_ in self._cols]
-        extra = [c_[i].tolist() for c_ in self._extra_cols]
+        omega, wspd, radius, sx, sy, fx, fy, fz, pres, torq, surf = [c_[i].tolist() for c_ in self._cols]
+        mu = recorder.row("mu_used", i).tolist()  # the recorder derives its column at the end of the run
+        extra = [recorder.row(k, i).tolist() if k in self._extra_derived else c_[i].tolist()
+                 for k, c_ in zip(self._extra, self._extra_cols)]
         valve = sim.brakes.valve_mode
         wvals: list[Any] = [t]
         atan = math.atan

@@ -582,25 +582,48 @@ class _Recorder:
         wv["omega_radps"][i] = plant.omega_radps
         wv["wheel_speed_mps"][i] = plant.wheel_speed_mps
         wv["radius_m"][i] = plant.radius_m
-        # wheel slip as a wheel-speed sensor sees it, (v - omega R) / v (0 below 0.5 m/s); slip_x and
-        # slip_y are the tyre's transient (relaxation-length) slips that make the force
-        v = wv["wheel_speed_mps"][i]
-        wv["wheel_slip"][i] = np.where(v > 0.5, 1.0 - wv["omega_radps"][i] * wv["radius_m"][i] / np.maximum(v, 0.5), 0.0)
         wv["slip_x"][i] = plant.slip_x
         wv["slip_y"][i] = plant.slip_y
         wv["fx_n"][i] = plant.fx_n
         wv["fy_n"][i] = plant.fy_n
         wv["fz_n"][i] = plant.fz_n
-        fz = wv["fz_n"][i]
-        wv["mu_used"][i] = np.hypot(wv["fx_n"][i], wv["fy_n"][i]) / np.where(fz > 0.0, fz, np.inf)
+        # wheel_slip and mu_used are derived from these columns by finish() for all rows at once
+        # (a third of a row's cost when done per row); row(name, i) gives one row's during a run
         wv["pressure_pa"][i] = sim.brakes.pressure_pa
         wv["torque_nm"][i] = sim.brakes.torque_nm
         wv["surface"][i] = plant.surface
         self.n += 1
 
+    @staticmethod
+    def _wheel_slip(omega: np.ndarray, radius: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Wheel slip as a wheel-speed sensor sees it, (v - omega R) / v, 0 below 0.5 m/s (slip_x
+        and slip_y are the tyre's transient, relaxation-length slips that make the force)."""
+        return np.where(v > 0.5, 1.0 - omega * radius / np.maximum(v, 0.5), 0.0)
+
+    @staticmethod
+    def _mu_used(fx: np.ndarray, fy: np.ndarray, fz: np.ndarray) -> np.ndarray:
+        """Friction used, sqrt(Fx^2 + Fy^2) / Fz (0 for a wheel in the air)."""
+        return np.hypot(fx, fy) / np.where(fz > 0.0, fz, np.inf)
+
+    DERIVED = ("wheel_slip", "mu_used")
+    """Per-wheel columns that finish() fills from the others (read them with row() during a run)."""
+
+    def row(self, name: str, i: int) -> np.ndarray:
+        """Row i of per-wheel column ``name``, also of a DERIVED one while the run goes on."""
+        w = self.w
+        if name == "wheel_slip":
+            return self._wheel_slip(w["omega_radps"][i], w["radius_m"][i], w["wheel_speed_mps"][i])
+        if name == "mu_used":
+            return self._mu_used(w["fx_n"][i], w["fy_n"][i], w["fz_n"][i])
+        return w[name][i]
+
     def finish(self) -> dict[str, np.ndarray]:
-        out = {k: v[: self.n].copy() for k, v in self.s.items()}
-        out.update({k: v[: self.n].copy() for k, v in self.w.items()})
+        n = self.n
+        w = self.w
+        w["wheel_slip"][:n] = self._wheel_slip(w["omega_radps"][:n], w["radius_m"][:n], w["wheel_speed_mps"][:n])
+        w["mu_used"][:n] = self._mu_used(w["fx_n"][:n], w["fy_n"][:n], w["fz_n"][:n])
+        out = {k: v[:n].copy() for k, v in self.s.items()}
+        out.update({k: v[:n].copy() for k, v in w.items()})
         return out
 
 
