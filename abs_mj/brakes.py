@@ -36,6 +36,13 @@ Commands (what a controller sends per wheel, every form accepted by every actuat
 
 Per-step cost: plain Python floats, no numpy, no objects allocated per step beyond floats;
 dead time is a ring buffer preallocated at construction from round(dead_time / dt).
+
+Native fast path (issue 7): for the hydraulic actuator without regen (the full car's default),
+``BrakeSystem.step`` hands the pedal target and the encoded commands to the C library of
+``abs_mj.native`` (``abs_brakes_step`` in abs_native.c, a line-by-line port of Pedal.step and
+HydraulicModulator._step_encoded, bit-identical; tests/test_native_brakes.py), one ctypes call
+per step. Without the library (or with ``NATIVE_BRAKES = False``) the Python code below runs;
+it is the reference.
 """
 
 from __future__ import annotations
@@ -875,10 +882,47 @@ class _View(Sequence):
         return iter(self._d)
 
     def __repr__(self) -> str:
-        return f"{self._d!r}"
+        return repr(list(self._d))
 
     def __eq__(self, other: object) -> bool:
         return list(self._d) == list(other) if isinstance(other, Sequence) else NotImplemented
+
+
+_MODE_OF = (ValveMode.DECREASE, ValveMode.HOLD, ValveMode.INCREASE)  # index: mode + 1
+
+
+class _ModeView(_View):
+    """Read-only view of the native per-wheel valve modes (int32 -1 / 0 / 1) as ValveMode."""
+
+    __slots__ = ()
+
+    def __getitem__(self, i):  # type: ignore[override]
+        v = self._d[i]
+        if isinstance(i, slice):
+            return [_MODE_OF[x + 1] for x in v]
+        return _MODE_OF[v + 1]
+
+    def __iter__(self) -> Iterator:
+        return (_MODE_OF[x + 1] for x in self._d)
+
+    def __repr__(self) -> str:
+        return repr(list(self))
+
+    def __eq__(self, other: object) -> bool:
+        return list(self) == list(other) if isinstance(other, Sequence) else NotImplemented
+
+
+#: Use the native brake hydraulics where they apply (tests switch this off to get the reference).
+NATIVE_BRAKES = True
+
+
+def _native_brakes_lib():  # the configured library or None (said once per reason, shared with the plant)
+    from abs_mj import native
+
+    lib = native.load()
+    if lib is None:
+        native.warn_once(native.unavailable_reason() or "unknown reason", stacklevel=3)
+    return lib
 
 
 class BrakeSystem:
@@ -916,17 +960,17 @@ class BrakeSystem:
         self.dt_s = _check_dt("BrakeSystem", dt_s)
         p = self.params
         self.delay_steps = dead_time_steps(dead_time_s=p.dead_time_s, dt_s=self.dt_s)
-        self.master_cylinder = Pedal(params=p.pedal, dt_s=self.dt_s)
+        self._pedal = Pedal(params=p.pedal, dt_s=self.dt_s)
         self._is_front = tuple(True if n_wheels == 1 else w < 2 for w in range(n_wheels))
         axles = [p.front if f else p.rear for f in self._is_front]
         self.torque_gain_nm_per_pa: tuple[float, ...] = tuple(a.torque_gain_nm_per_pa for a in axles)
         self._actuator = p.actuator
-        self._mods: list[HydraulicModulator] = []
+        self._mod_list: list[HydraulicModulator] = []
         self._quants: list[QuantisedTorqueActuator] = []
         self._motors: list[ElectricMotorBrake] = []
         self._regens: list[RegenerativeBrake | None] = [None] * n_wheels
         if p.actuator == "hydraulic":
-            self._mods = [
+            self._mod_list = [
                 HydraulicModulator(params=p.modulator, axle=a, dt_s=self.dt_s, dead_time_s=p.dead_time_s) for a in axles
             ]
             if p.regen is not None:
@@ -954,23 +998,161 @@ class BrakeSystem:
         self.hydraulic_torque_nm: Sequence[float] = _View(self._hyd)
         self.regen_torque_nm: Sequence[float] = _View(self._reg)
         self.valve_mode: Sequence[ValveMode] = _View(self._mode)
+        self._native: Any = None
+        if p.actuator == "hydraulic" and p.regen is None and NATIVE_BRAKES:
+            lib = _native_brakes_lib()
+            if lib is not None:
+                self._setup_native(lib)
         self.reset()
+
+    # -- native fast path (issue 7) ---------------------------------------------------------------
+    # For the hydraulic actuator without regen, step() runs Pedal.step and every wheel's
+    # HydraulicModulator._step_encoded in C (abs_native.c, abs_brakes_step): one ctypes call per
+    # step, bit-identical to the Python code, which stays the reference. The state then lives in
+    # a BrakesStruct: pressure_pa, torque_nm, ... are views of its arrays; the Pedal and the
+    # HydraulicModulator objects are refreshed from it when master_cylinder / _mods is read.
+
+    def _setup_native(self, lib: Any) -> None:
+        import ctypes
+
+        from abs_mj import native
+
+        n = self.n_wheels
+        st = native.BrakesStruct()
+        st.abi = native.ABI
+        st.n_wheels = n
+        ped = self._pedal
+        st.ped_max, st.ped_up, st.ped_down = ped._max, ped._up, ped._down
+        st.ped_ratio, st.ped_knee, st.ped_slope = ped._ratio, ped._knee, ped._slope
+        rings = []
+        for w, m in enumerate(self._mod_list):
+            st.is_front[w] = 1 if self._is_front[w] else 0
+            st.delay[w] = m.delay_steps
+            st.check[w] = 1 if m._check else 0
+            st.gain[w] = m.torque_gain_nm_per_pa
+            st.inv_gain[w] = m._inv_gain
+            st.p0[w] = m._p0
+            st.band[w] = m._band
+            st.qi[w], st.ci[w], st.ii[w] = m._qi, m._ci, m._ii
+            st.qd[w], st.cd[w], st.id[w] = m._qd, m._cd, m._id
+            kb = (ctypes.c_int32 * max(1, m.delay_steps))()
+            vb = (ctypes.c_double * max(1, m.delay_steps))()
+            st.kbuf[w] = ctypes.addressof(kb)
+            st.vbuf[w] = ctypes.addressof(vb)
+            rings.append((kb, vb))
+        self._native = st
+        self._native_rings = rings  # keeps the ring buffers alive
+        self._native_addr = ctypes.addressof(st)
+        self._native_step = lib.abs_brakes_step
+        self._native_reset = lib.abs_brakes_reset
+        self._native_step_n = lib.abs_brakes_step_n
+        self._cmd_kind = (ctypes.c_int32 * n).from_buffer(st, native.BrakesStruct.cmd_kind.offset)
+        self._cmd_value = (ctypes.c_double * n).from_buffer(st, native.BrakesStruct.cmd_value.offset)
+        self._cmd_obj: Any = None  # the commands object last encoded (list or tuple)
+        self._cmd_snap: Any = None  # a copy of its entries (list)
+
+        def arr(name: str, ct: Any) -> Any:
+            return (ct * n).from_buffer(st, getattr(native.BrakesStruct, name).offset)
+
+        self.pressure_pa = _View(arr("pressure", ctypes.c_double))
+        self.torque_nm = _View(arr("torque", ctypes.c_double))
+        self.hydraulic_torque_nm = _View(arr("hyd", ctypes.c_double))
+        self.regen_torque_nm = _View(arr("reg", ctypes.c_double))
+        self.valve_mode = _ModeView(arr("mode", ctypes.c_int32))
+
+    @property
+    def is_native(self) -> bool:
+        """True when step() runs the native (C) hydraulics, False for the Python reference."""
+        return self._native is not None
+
+    def _sync_from_native(self) -> None:
+        """Copy the native state into the Pedal and HydraulicModulator objects."""
+        st = self._native
+        ped = self._pedal
+        ped.master_pressure_pa = st.master
+        ped.front_pressure_pa = st.front
+        ped.rear_pressure_pa = st.rear
+        for w, m in enumerate(self._mod_list):
+            m.pressure_pa = st.pressure[w]
+            m.torque_nm = st.hyd[w]
+            m.valve_mode = _MODE_OF[st.mode[w] + 1]
+            m._idx = st.idx[w]
+            kb, vb = self._native_rings[w]
+            for i in range(m.delay_steps):
+                m._kbuf[i] = kb[i]
+                m._vbuf[i] = vb[i]
+
+    @property
+    def master_cylinder(self) -> Pedal:
+        if self._native is not None:
+            self._sync_from_native()
+        return self._pedal
+
+    @property
+    def _mods(self) -> list[HydraulicModulator]:
+        if self._native is not None:
+            self._sync_from_native()
+        return self._mod_list
+
+    def _encode_native(self, commands: Sequence[Command], target: float) -> None:
+        """Encode commands into the native command buffer. On an invalid entry, step what the
+        Python path steps before it raises (the pedal and the wheels before it), then raise."""
+        kinds = self._cmd_kind
+        vals = self._cmd_value
+        for w in range(self.n_wheels):
+            c = commands[w]
+            if c is None:
+                kinds[w] = _K_DRIVER
+                vals[w] = 0.0
+                continue
+            t = type(c)
+            if t is PressureDemand:
+                kinds[w] = _K_PRESSURE
+                vals[w] = c.pressure_pa
+            elif t is TorqueDemand:
+                kinds[w] = _K_TORQUE
+                vals[w] = c.torque_nm
+            elif t is ValveCommand:
+                kinds[w] = _K_VALVE
+                vals[w] = c.mode
+            elif t is ValveMode:
+                kinds[w] = _K_VALVE
+                vals[w] = c
+            else:
+                self._cmd_obj = None  # the buffer is half new: encode again next step
+                self._native_step_n(self._native_addr, target, w)
+                raise _bad_command(c)
+        t = type(commands)
+        if t is list:
+            self._cmd_obj = commands
+            self._cmd_snap = commands.copy()
+        elif t is tuple:
+            self._cmd_obj = commands
+            self._cmd_snap = None
+        else:
+            self._cmd_obj = None
 
     @property
     def master_pressure_pa(self) -> float:
-        return self.master_cylinder.master_pressure_pa
+        if self._native is not None:
+            return self._native.master
+        return self._pedal.master_pressure_pa
 
     @property
     def front_pressure_pa(self) -> float:
-        return self.master_cylinder.front_pressure_pa
+        if self._native is not None:
+            return self._native.front
+        return self._pedal.front_pressure_pa
 
     @property
     def rear_pressure_pa(self) -> float:
-        return self.master_cylinder.rear_pressure_pa
+        if self._native is not None:
+            return self._native.rear
+        return self._pedal.rear_pressure_pa
 
     def reset(self) -> None:
-        self.master_cylinder.reset()
-        for m in self._mods:
+        self._pedal.reset()
+        for m in self._mod_list:
             m.reset()
         for q in self._quants:
             q.reset()
@@ -979,13 +1161,17 @@ class BrakeSystem:
         for r in self._regens:
             if r is not None:
                 r.reset()
+        mods = self._mod_list
         for w in range(self.n_wheels):
-            self._pressure[w] = self._mods[w].pressure_pa if self._mods else 0.0
-            self._torque[w] = self._mods[w].torque_nm if self._mods else 0.0
-            self._hyd[w] = self._torque[w] if self._mods else 0.0
+            self._pressure[w] = mods[w].pressure_pa if mods else 0.0
+            self._torque[w] = mods[w].torque_nm if mods else 0.0
+            self._hyd[w] = self._torque[w] if mods else 0.0
             self._reg[w] = 0.0
             self._mode[w] = ValveMode.INCREASE
             self._last_demand[w] = 0.0
+        if self._native is not None:
+            self._native_reset(self._native_addr)
+            self._cmd_obj = None
 
     def step(
         self,
@@ -1000,7 +1186,26 @@ class BrakeSystem:
         n = self.n_wheels
         if len(commands) != n:
             raise ParameterError(f"BrakeSystem.step commands: must have {n} entries (one per wheel), got {len(commands)}")
-        ped = self.master_cylinder
+        ped = self._pedal
+        if self._native is not None:
+            # Pedal.step's target in Python (same validation and arithmetic), the rest in C.
+            if type(pedal) is PressureDemand:
+                target = pedal.pressure_pa
+                if target > ped._max:
+                    target = ped._max
+            else:
+                if not 0.0 <= pedal <= 1.0:  # also rejects NaN
+                    raise ParameterError(f"pedal: must be a fraction in [0, 1] or a PressureDemand, got {pedal!r}")
+                target = pedal * ped._max
+            # Commands are encoded only when they change: the same tuple, or the same list holding
+            # the same (immutable) entries, identity for identity, needs no new encoding.
+            s = self._cmd_snap
+            if commands is not self._cmd_obj or (s is not None and not (
+                    (commands[0] is s[0] and commands[1] is s[1] and commands[2] is s[2] and commands[3] is s[3])
+                    if n == 4 else all(a is b for a, b in zip(commands, s)))):
+                self._encode_native(commands, target)
+            self._native_step(self._native_addr, target)
+            return
         ped.step(demand=pedal)
         pf = ped.front_pressure_pa
         pr = ped.rear_pressure_pa
@@ -1034,7 +1239,7 @@ class BrakeSystem:
                     raise _bad_command(c)
             pa = pf if is_front[w] else pr
             if act == "hydraulic":
-                m = self._mods[w]
+                m = self._mod_list[w]
                 r = self._regens[w]
                 if r is None:
                     m._step_encoded(kind, val, pa)

@@ -38,7 +38,6 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import math
-import warnings
 from collections.abc import Iterator, MutableMapping, Sequence
 
 import mujoco
@@ -75,17 +74,8 @@ def is_native(plant: object) -> bool:
     return isinstance(plant, NativePlant)
 
 
-_warned: set[str] = set()
-
-
 def _warn_once(reason: str) -> None:
-    if reason in _warned:
-        return
-    _warned.add(reason)
-    if reason.startswith("disabled by"):
-        return  # asked for: no warning
-    warnings.warn(f"abs_mj: native force path not used ({reason}); running the Python plant",
-                  RuntimeWarning, stacklevel=3)
+    native.warn_once(reason, stacklevel=3)
 
 
 # ---------------------------------------------------------------------------------------------

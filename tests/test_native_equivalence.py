@@ -445,8 +445,7 @@ def test_unknown_model_falls_back_to_python_with_one_warning():
         def mu(self, slip, speed_mps=0.0, load_n=0.0):
             return 0.5 * min(1.0, abs(slip) * 10.0)
 
-    import abs_mj.native_plant as np_mod
-    np_mod._warned.clear()
+    native.warned.clear()
     m = mujoco.MjModel.from_xml_path(str(model_path("quarter_rigid")))
     d = mujoco.MjData(m)
     kw = dict(model=m, data=d, road=road_mod.Road(friction=road_mod.Uniform(surface="x")),
@@ -456,12 +455,11 @@ def test_unknown_model_falls_back_to_python_with_one_warning():
         p1 = NativePlant(**kw)
         p2 = NativePlant(**kw)
     assert type(p1) is Plant and type(p2) is Plant and not is_native(p1)
-    assert len([w for w in caught if "native force path not used" in str(w.message)]) == 1
+    assert len([w for w in caught if "native path not used" in str(w.message)]) == 1
 
 
 def test_missing_library_falls_back(monkeypatch):
-    import abs_mj.native_plant as np_mod
-    np_mod._warned.clear()
+    native.warned.clear()
     monkeypatch.setattr(native, "_loaded", True)
     monkeypatch.setattr(native, "_lib", None)
     monkeypatch.setattr(native, "_reason", "the native library _abs_native is not built (test)")

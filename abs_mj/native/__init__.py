@@ -1,4 +1,6 @@
-"""Loader of the native force path (issue 7): the shared library built from ``abs_native.c``.
+"""Loader of the native force path (issue 7): the shared library built from ``abs_native.c``
+(tyre/road/brake forces for ``abs_mj.native_plant`` and the brake hydraulics for
+``abs_mj.brakes.BrakeSystem``).
 
 The library is a plain C shared object (no Python API) compiled by the package's own build
 (``setup.py``, run by ``pip install -e .``) into this directory as ``_abs_native<EXT_SUFFIX>``.
@@ -23,13 +25,13 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["ABI", "HERE", "SOURCES", "Surface", "Friction", "Height", "PlantStruct", "load",
+__all__ = ["ABI", "HERE", "SOURCES", "Surface", "Friction", "Height", "PlantStruct", "BrakesStruct", "load",
            "unavailable_reason", "library_path", "source_hash", "build_in_place", "COMPILE_ARGS"]
 
 HERE = Path(__file__).resolve().parent
 SOURCES = ("abs_native.c", "abs_native.h")
 LIB_BASENAME = "_abs_native"
-ABI = 4
+ABI = 5
 #: Flags of the C build (setup.py uses them too). Bit-level agreement with the Python reference
 #: needs IEEE double arithmetic exactly as written: no -ffast-math, no fused multiply-add
 #: contraction (GCC contracts by default on FMA targets such as aarch64), and sin/cos not merged
@@ -89,6 +91,27 @@ class PlantStruct(ctypes.Structure):
     ]
 
 
+_W4i = ctypes.c_int32 * MAX_WHEELS
+_W4d = ctypes.c_double * MAX_WHEELS
+
+
+class BrakesStruct(ctypes.Structure):
+    """abs_brakes_t: the native brake hydraulics (abs_mj.brakes.BrakeSystem, hydraulic, no regen)."""
+
+    _fields_ = [
+        ("abi", ctypes.c_int32), ("n_wheels", ctypes.c_int32),
+        ("ped_max", ctypes.c_double), ("ped_up", ctypes.c_double), ("ped_down", ctypes.c_double),
+        ("ped_ratio", ctypes.c_double), ("ped_knee", ctypes.c_double), ("ped_slope", ctypes.c_double),
+        ("master", ctypes.c_double), ("front", ctypes.c_double), ("rear", ctypes.c_double),
+        ("is_front", _W4i), ("delay", _W4i), ("idx", _W4i), ("check", _W4i),
+        ("gain", _W4d), ("inv_gain", _W4d), ("p0", _W4d), ("band", _W4d),
+        ("qi", _W4d), ("ci", _W4d), ("ii", _W4d), ("qd", _W4d), ("cd", _W4d), ("id", _W4d),
+        ("cmd_kind", _W4i), ("mode", _W4i), ("cmd_value", _W4d),
+        ("pressure", _W4d), ("torque", _W4d), ("hyd", _W4d), ("reg", _W4d),
+        ("kbuf", ctypes.c_void_p * MAX_WHEELS), ("vbuf", ctypes.c_void_p * MAX_WHEELS),
+    ]
+
+
 def source_hash(directory: Path = HERE) -> str | None:
     """First 16 hex digits of the SHA-256 of the C sources, or None if they are not present."""
     h = hashlib.sha256()
@@ -135,6 +158,10 @@ def _configure(lib: ctypes.CDLL) -> None:
         "abs_body_velocity": (None, [vp, i, i, _c_double_p]),
         "abs_bench_horizontal_forces": (d, [vp, i, d, d, d, d, d, d, d, ctypes.c_long, _c_double_p]),
         "abs_bench_apply": (d, [vp, ctypes.c_long]),
+        "abs_brakes_step": (None, [vp, d]),
+        "abs_brakes_step_n": (None, [vp, d, i]),
+        "abs_brakes_reset": (None, [vp]),
+        "abs_bench_brakes": (d, [vp, d, ctypes.c_long]),
     }
     for name, (res, args) in sig.items():
         fn = getattr(lib, name)
@@ -161,10 +188,11 @@ def _open() -> tuple[ctypes.CDLL | None, str | None]:
     if now is not None and built != now and not os.environ.get("ABS_MJ_NATIVE_LIB"):
         return None, (f"native library {path} is stale (built from sources {built}, the sources are now "
                       f"{now}); rebuild with `pip install -e .` or `python -m abs_mj.native build`")
-    out = (ctypes.c_int64 * 6)()
+    out = (ctypes.c_int64 * 8)()
     lib.abs_layout(out)
     want = (ctypes.sizeof(Surface), ctypes.sizeof(Friction), ctypes.sizeof(Height),
-            ctypes.sizeof(PlantStruct), PlantStruct.energy.offset, PlantStruct.friction.offset)
+            ctypes.sizeof(PlantStruct), PlantStruct.energy.offset, PlantStruct.friction.offset,
+            ctypes.sizeof(BrakesStruct), BrakesStruct.kbuf.offset)
     if tuple(out) != want:
         return None, f"native library {path}: struct layout {tuple(out)} differs from the loader's {want}"
     # Reproduce the interpreter's own math.hypot (its algorithm changed in CPython 3.12).
@@ -179,6 +207,25 @@ def load() -> ctypes.CDLL | None:
         _lib, _reason = _open()
         _loaded = True
     return _lib
+
+
+warned: set[str] = set()
+"""Reasons already reported in this process (tests clear it)."""
+
+
+def warn_once(reason: str, *, stacklevel: int = 3) -> None:
+    """Say once per process and reason that a native path is not used; the run goes on in the
+    Python reference. A missing library is one reason for the tyre forces and the brakes alike,
+    so a run says it once. Reasons starting with "disabled by" (ABS_MJ_NATIVE=0) were asked for
+    and are not reported."""
+    if reason in warned:
+        return
+    warned.add(reason)
+    if reason.startswith("disabled by"):
+        return
+    import warnings
+    warnings.warn(f"abs_mj: native path not used ({reason}); running the Python reference",
+                  RuntimeWarning, stacklevel=stacklevel + 1)
 
 
 def unavailable_reason() -> str | None:

@@ -683,6 +683,8 @@ ABS_EXPORT void abs_layout(int64_t *out) {
     out[3] = (int64_t)sizeof(abs_plant_t);
     out[4] = (int64_t)offsetof(abs_plant_t, energy);
     out[5] = (int64_t)offsetof(abs_plant_t, friction);
+    out[6] = (int64_t)sizeof(abs_brakes_t);
+    out[7] = (int64_t)offsetof(abs_brakes_t, kbuf);
 }
 
 ABS_EXPORT double abs_hypot(double a, double b) { return py_hypot(a, b); }
@@ -736,6 +738,162 @@ ABS_EXPORT double abs_bench_apply(abs_plant_t *pl, long n) {
     long j;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     for (j = 0; j < n; j++) plant_apply(pl);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    return ((double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec)) / (double)n;
+}
+
+/* -------------------------------------------------------------------------------------------
+ * Brake hydraulics: abs_mj.brakes.BrakeSystem.step for actuator "hydraulic" without regen,
+ * i.e. Pedal.step, then per wheel HydraulicModulator._step_encoded and T = gain p. A line-by-line
+ * port; Python's float ** float is libm pow() for the positive finite bases used here.
+ * ------------------------------------------------------------------------------------------- */
+
+#define BAR_PA 1.0e5
+#define PA_TO_BAR 1.0e-5
+
+/* HydraulicModulator._toward_inlet (Li eq. (17), increasing / check-valve reverse flow) */
+static double brk_toward_inlet(const abs_brakes_t *b, int w, double p, double pm) {
+    double e = pm - p, x, q;
+    if (e > 0.0) {
+        x = pow(e * PA_TO_BAR, b->qi[w]) - b->ci[w];
+        q = x > 0.0 ? pm - pow(x, b->ii[w]) * BAR_PA : pm;
+        return q <= p ? pm : q;
+    }
+    if (e < 0.0) {
+        x = pow(-e * PA_TO_BAR, b->qi[w]) - b->ci[w];
+        q = x > 0.0 ? pm + pow(x, b->ii[w]) * BAR_PA : pm;
+        return q >= p ? pm : q;
+    }
+    return p;
+}
+
+/* HydraulicModulator._toward_reservoir (Li eq. (17), decreasing) */
+static double brk_toward_reservoir(const abs_brakes_t *b, int w, double p) {
+    double p0 = b->p0[w], e = p - p0, x, q;
+    if (e > 0.0) {
+        x = pow(e * PA_TO_BAR, b->qd[w]) - b->cd[w];
+        q = x > 0.0 ? p0 + pow(x, b->id[w]) * BAR_PA : p0;
+        return q >= p ? p0 : q;
+    }
+    return p0;
+}
+
+/* HydraulicModulator._step_encoded; returns the new pressure, writes the valve mode */
+static double brk_modulator_step(abs_brakes_t *b, int w, int kind, double value, double pm,
+                                 int32_t *mode_out) {
+    int n = b->delay[w], mode;
+    double p, target;
+    if (n) {
+        int i = b->idx[w];
+        int k_out = b->kbuf[w][i];
+        double v_out = b->vbuf[w][i];
+        b->kbuf[w][i] = kind;
+        b->vbuf[w][i] = value;
+        i += 1;
+        b->idx[w] = i == n ? 0 : i;
+        kind = k_out;
+        value = v_out;
+    }
+    p = b->pressure[w];
+    if (kind == ABS_K_DRIVER) {
+        mode = 1;
+        p = brk_toward_inlet(b, w, p, pm);
+    } else if (kind == ABS_K_VALVE) {
+        if (value > 0) {
+            mode = 1;
+            p = brk_toward_inlet(b, w, p, pm);
+        } else if (value < 0) {
+            mode = -1;
+            p = brk_toward_reservoir(b, w, p);
+            if (b->check[w] && p > pm) p = brk_toward_inlet(b, w, p, pm);
+        } else {
+            mode = 0;
+            if (b->check[w] && p > pm) p = brk_toward_inlet(b, w, p, pm);
+        }
+    } else {
+        target = kind == ABS_K_PRESSURE ? value : value * b->inv_gain[w];
+        if (p < target - b->band[w] && p < pm) {
+            mode = 1;
+            p = brk_toward_inlet(b, w, p, pm);
+            if (p > target) p = target;
+        } else if (p > target + b->band[w] || (target <= b->p0[w] && b->p0[w] < p)) {
+            mode = -1;
+            p = brk_toward_reservoir(b, w, p);
+            if (b->check[w] && p > pm) p = brk_toward_inlet(b, w, p, pm);
+            if (p < target) p = target;
+        } else {
+            mode = 0;
+            if (b->check[w] && p > pm) p = brk_toward_inlet(b, w, p, pm);
+        }
+    }
+    if (p < b->p0[w]) p = b->p0[w];
+    *mode_out = mode;
+    return p;
+}
+
+/* BrakeSystem.step: target = the pedal's master-pressure target (Pedal.step computes it in
+ * Python: fraction * max or the clipped PressureDemand); commands in cmd_kind / cmd_value. */
+ABS_EXPORT void abs_brakes_step_n(abs_brakes_t *b, double target, int n_wheels);
+
+ABS_EXPORT void abs_brakes_step(abs_brakes_t *b, double target) {
+    abs_brakes_step_n(b, target, b->n_wheels);
+}
+
+/* The pedal and the first n_wheels wheels only: what the Python step has done when it raises at
+ * wheel n_wheels for an invalid command. */
+ABS_EXPORT void abs_brakes_step_n(abs_brakes_t *b, double target, int n_wheels) {
+    double p = b->master, d = target - p, r, th;
+    int w;
+    if (d > b->ped_up) {
+        p += b->ped_up;
+    } else if (d < -b->ped_down) {
+        p -= b->ped_down;
+    } else {
+        p = target;
+    }
+    b->master = p;
+    b->front = p;
+    r = p;
+    if (r > b->ped_knee) r = b->ped_knee + b->ped_slope * (r - b->ped_knee);
+    b->rear = b->ped_ratio * r;
+    for (w = 0; w < n_wheels; w++) {
+        double pa = b->is_front[w] ? b->front : b->rear;
+        p = brk_modulator_step(b, w, b->cmd_kind[w], b->cmd_value[w], pa, &b->mode[w]);
+        b->pressure[w] = p;
+        th = b->gain[w] * p; /* Li eq. (18) */
+        b->hyd[w] = th;
+        b->reg[w] = 0.0;
+        b->torque[w] = th + 0.0; /* Li eq. (20) with T_rb = 0, as in Python */
+    }
+}
+
+/* BrakeSystem.reset: pedal to 0, pressures to p0, ring buffers filled with "no command" */
+ABS_EXPORT void abs_brakes_reset(abs_brakes_t *b) {
+    int w, i;
+    b->master = 0.0;
+    b->front = 0.0;
+    b->rear = 0.0;
+    for (w = 0; w < b->n_wheels; w++) {
+        for (i = 0; i < b->delay[w]; i++) {
+            b->kbuf[w][i] = ABS_K_DRIVER;
+            b->vbuf[w][i] = 0.0;
+        }
+        b->idx[w] = 0;
+        b->pressure[w] = b->p0[w];
+        b->hyd[w] = b->gain[w] * b->p0[w];
+        b->torque[w] = b->hyd[w];
+        b->reg[w] = 0.0;
+        b->mode[w] = 1;
+    }
+}
+
+/* Cost of n brake steps with the current commands (timed in C): seconds per step. The state
+ * advances, so call it on a throw-away BrakeSystem. */
+ABS_EXPORT double abs_bench_brakes(abs_brakes_t *b, double target, long n) {
+    struct timespec t0, t1;
+    long j;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (j = 0; j < n; j++) abs_brakes_step(b, target);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     return ((double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec)) / (double)n;
 }

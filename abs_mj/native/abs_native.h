@@ -14,7 +14,7 @@
 
 #include <stdint.h>
 
-#define ABS_NATIVE_ABI 4
+#define ABS_NATIVE_ABI 5
 #define ABS_MAX_WHEELS 4
 
 /* friction models (abs_mj.tyre) */
@@ -101,5 +101,35 @@ typedef struct {
     double *energy;        /* ABS_N_ENERGY */
     double total_mass;     /* sum of body masses [kg]: the mass Mauer's load transfer adds to */
 } abs_plant_t;
+
+/* Brake hydraulics of abs_mj.brakes.BrakeSystem for the hydraulic actuator without regen:
+ * Pedal (master cylinder ramp + proportioning) and one HydraulicModulator per wheel behind its
+ * dead-time ring buffer (Li et al. 2020 eq. (16)-(18)). Mirrored by abs_mj.native.BrakesStruct;
+ * filled and read by abs_mj.brakes.BrakeSystem. Command kinds as abs_mj.brakes._K_*. */
+enum { ABS_K_DRIVER = 0, ABS_K_PRESSURE = 1, ABS_K_TORQUE = 2, ABS_K_VALVE = 3 };
+
+typedef struct {
+    int32_t abi;
+    int32_t n_wheels;
+    /* Pedal: _max _up _down _ratio _knee _slope, state master front rear */
+    double ped_max, ped_up, ped_down, ped_ratio, ped_knee, ped_slope;
+    double master, front, rear;
+    /* per wheel: constants of HydraulicModulator and the ring-buffer position */
+    int32_t is_front[ABS_MAX_WHEELS];
+    int32_t delay[ABS_MAX_WHEELS];   /* delay_steps (ring length) */
+    int32_t idx[ABS_MAX_WHEELS];     /* _idx */
+    int32_t check[ABS_MAX_WHEELS];   /* _check (check valve) */
+    double gain[ABS_MAX_WHEELS], inv_gain[ABS_MAX_WHEELS], p0[ABS_MAX_WHEELS], band[ABS_MAX_WHEELS];
+    double qi[ABS_MAX_WHEELS], ci[ABS_MAX_WHEELS], ii[ABS_MAX_WHEELS];
+    double qd[ABS_MAX_WHEELS], cd[ABS_MAX_WHEELS], id[ABS_MAX_WHEELS];
+    /* commands sent this step (encoded by Python when they change): kind ABS_K_*, value */
+    int32_t cmd_kind[ABS_MAX_WHEELS];
+    int32_t mode[ABS_MAX_WHEELS];    /* output: valve mode -1 / 0 / 1 */
+    double cmd_value[ABS_MAX_WHEELS];
+    /* outputs: pressure_pa, torque_nm, hydraulic_torque_nm, regen_torque_nm */
+    double pressure[ABS_MAX_WHEELS], torque[ABS_MAX_WHEELS], hyd[ABS_MAX_WHEELS], reg[ABS_MAX_WHEELS];
+    int32_t *kbuf[ABS_MAX_WHEELS];   /* dead-time ring buffers (delay[w] entries each) */
+    double *vbuf[ABS_MAX_WHEELS];
+} abs_brakes_t;
 
 #endif
