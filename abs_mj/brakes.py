@@ -465,17 +465,22 @@ class Pedal:
         self.front_pressure_pa = 0.0
         self.rear_pressure_pa = 0.0
 
-    def step(self, *, demand: float | PressureDemand) -> None:
-        """demand: pedal fraction in [0, 1] (target = fraction * max pressure) or a
-        PressureDemand for the master cylinder (clipped to the max pressure)."""
+    def target_pa(self, demand: float | PressureDemand) -> float:
+        """The master-cylinder pressure [Pa] a demand asks for: a pedal fraction in [0, 1] times
+        the max pressure, or a PressureDemand clipped to the max pressure."""
         if type(demand) is PressureDemand:
             target = demand.pressure_pa
             if target > self._max:
                 target = self._max
-        else:
-            if not 0.0 <= demand <= 1.0:  # also rejects NaN
-                raise ParameterError(f"pedal: must be a fraction in [0, 1] or a PressureDemand, got {demand!r}")
-            target = demand * self._max
+            return target
+        if not 0.0 <= demand <= 1.0:  # also rejects NaN
+            raise ParameterError(f"pedal: must be a fraction in [0, 1] or a PressureDemand, got {demand!r}")
+        return demand * self._max
+
+    def step(self, *, demand: float | PressureDemand) -> None:
+        """demand: pedal fraction in [0, 1] (target = fraction * max pressure) or a
+        PressureDemand for the master cylinder (clipped to the max pressure)."""
+        target = self.target_pa(demand)
         p = self.master_pressure_pa
         d = target - p
         if d > self._up:
@@ -1188,15 +1193,7 @@ class BrakeSystem:
             raise ParameterError(f"BrakeSystem.step commands: must have {n} entries (one per wheel), got {len(commands)}")
         ped = self._pedal
         if self._native is not None:
-            # Pedal.step's target in Python (same validation and arithmetic), the rest in C.
-            if type(pedal) is PressureDemand:
-                target = pedal.pressure_pa
-                if target > ped._max:
-                    target = ped._max
-            else:
-                if not 0.0 <= pedal <= 1.0:  # also rejects NaN
-                    raise ParameterError(f"pedal: must be a fraction in [0, 1] or a PressureDemand, got {pedal!r}")
-                target = pedal * ped._max
+            target = ped.target_pa(pedal)  # Pedal.step's target in Python, the rest in C
             # Commands are encoded only when they change: the same tuple, or the same list holding
             # the same (immutable) entries, identity for identity, needs no new encoding.
             s = self._cmd_snap
