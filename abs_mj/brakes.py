@@ -80,6 +80,7 @@ __all__ = [
     "default_rear_axle",
     "make_brakes",
     "proportioned_pressure_pa",
+    "wheel_torque_gains",
 ]
 
 BAR_PA = 1.0e5  # 1 bar in Pa: eq. (17) of Li et al. 2020 is in bar (see module docstring)
@@ -887,10 +888,10 @@ class _View(Sequence):
         return iter(self._d)
 
     def __repr__(self) -> str:
-        return repr(list(self._d))
+        return repr(list(self))
 
     def __eq__(self, other: object) -> bool:
-        return list(self._d) == list(other) if isinstance(other, Sequence) else NotImplemented
+        return list(self) == list(other) if isinstance(other, Sequence) else NotImplemented
 
 
 _MODE_OF = (ValveMode.DECREASE, ValveMode.HOLD, ValveMode.INCREASE)  # index: mode + 1
@@ -910,11 +911,16 @@ class _ModeView(_View):
     def __iter__(self) -> Iterator:
         return (_MODE_OF[x + 1] for x in self._d)
 
-    def __repr__(self) -> str:
-        return repr(list(self))
 
-    def __eq__(self, other: object) -> bool:
-        return list(self) == list(other) if isinstance(other, Sequence) else NotImplemented
+def _front_flags(n_wheels: int) -> tuple[bool, ...]:
+    """Which wheels brake with the front axle's parameters (a quarter car's one wheel does)."""
+    return tuple(True if n_wheels == 1 else w < 2 for w in range(n_wheels))
+
+
+def wheel_torque_gains(params: BrakeParams, *, n_wheels: int) -> tuple[float, ...]:
+    """Brake torque per wheel-cylinder pressure of each wheel [N m/Pa] (Li eq. (18)): the
+    calibration an ABS unit knows (BrakeSystem.torque_gain_nm_per_pa)."""
+    return tuple((params.front if f else params.rear).torque_gain_nm_per_pa for f in _front_flags(n_wheels))
 
 
 #: Use the native brake hydraulics where they apply (tests switch this off to get the reference).
@@ -966,9 +972,9 @@ class BrakeSystem:
         p = self.params
         self.delay_steps = dead_time_steps(dead_time_s=p.dead_time_s, dt_s=self.dt_s)
         self._pedal = Pedal(params=p.pedal, dt_s=self.dt_s)
-        self._is_front = tuple(True if n_wheels == 1 else w < 2 for w in range(n_wheels))
+        self._is_front = _front_flags(n_wheels)
         axles = [p.front if f else p.rear for f in self._is_front]
-        self.torque_gain_nm_per_pa: tuple[float, ...] = tuple(a.torque_gain_nm_per_pa for a in axles)
+        self.torque_gain_nm_per_pa: tuple[float, ...] = wheel_torque_gains(p, n_wheels=n_wheels)
         self._actuator = p.actuator
         self._mod_list: list[HydraulicModulator] = []
         self._quants: list[QuantisedTorqueActuator] = []

@@ -12,7 +12,6 @@ the per-wheel commands for the hydraulic unit, or None when they are unchanged.
 from __future__ import annotations
 
 import math
-
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol

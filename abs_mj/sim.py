@@ -93,7 +93,7 @@ def build_parts(scenario: Scenario) -> Parts:
     vehicle = cfg["vehicle"]
     brake_params = brakes_mod.make_brakes(cfg["brakes"], where=src)
     try:
-        preset = controller_registry.resolve_preset(cfg["controller"]["preset"], vehicle_model=vehicle["model"])
+        preset = controller_preset(cfg)
     except ParameterError as exc:
         raise ScenarioError(f"{src}: {exc}") from None
     controller_registry.make(cfg["controller"]["name"], params=cfg["controller"]["params"], preset=preset,
@@ -180,13 +180,12 @@ def make_controllers(cfg: Mapping[str, Any], *, n_wheels: int,
                      torque_gain_nm_per_pa: Sequence[float] | None = None) -> tuple[list[Any], Any]:
     """The scenario's per-wheel controllers and its vehicle-level coordinator (or None), with the
     preset and params of ``cfg["controller"]``. ``torque_gain_nm_per_pa``: the brake calibration
-    per wheel (BrakeSystem.torque_gain_nm_per_pa); None builds it from ``cfg["brakes"]``."""
+    per wheel (BrakeSystem.torque_gain_nm_per_pa); None takes it from ``cfg["brakes"]``."""
     ctrl = cfg["controller"]
     preset = controller_preset(cfg)
     if torque_gain_nm_per_pa is None:
-        torque_gain_nm_per_pa = brakes_mod.BrakeSystem(
-            brakes_mod.make_brakes(cfg["brakes"], where="brakes"), n_wheels=n_wheels,
-            dt_s=cfg["sim"]["physics_dt_s"]).torque_gain_nm_per_pa
+        torque_gain_nm_per_pa = brakes_mod.wheel_torque_gains(brakes_mod.make_brakes(cfg["brakes"], where="brakes"),
+                                                              n_wheels=n_wheels)
     cs = [controller_registry.make(ctrl["name"], params=ctrl["params"], preset=preset) for _ in range(n_wheels)]
     coord = controller_registry.make_coordinator(ctrl["name"], params=ctrl["params"], preset=preset,
                                                  torque_gain_nm_per_pa=torque_gain_nm_per_pa)
