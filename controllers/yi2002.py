@@ -586,8 +586,10 @@ YI_ADAPTIVE_FULL_CAR = {
 
 YI_IDEAL_FULL_CAR = {
     **_FULL_CAR_VEHICLE,
-    "kb_nm_per_pa": 2.42e-4,  # the true front K_b: 24.2 N m/bar (abs_mj.brakes.default_front_axle)
-    "kb_rear_nm_per_pa": 9.5e-5,  # the true rear K_b: 9.5 N m/bar (default_rear_axle)
+    # the car's K_b to three figures: abs_mj.brakes.default_front_axle / default_rear_axle give
+    # 24.242 / 9.481 N m/bar, so these are 0.17 % low / 0.20 % high
+    "kb_nm_per_pa": 2.42e-4,
+    "kb_rear_nm_per_pa": 9.5e-5,
 }
 """``yi_ideal_peak_slip``'s ``full_car`` preset."""
 
