@@ -17,7 +17,9 @@
 <mujoco model="abs_mj_quarter_car_mauer">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.0005" integrator="Euler" gravity="0 0 -9.81">
-    <flag contact="disable" energy="enable"/>
+    <!-- no energy flag: abs_mj calls mj_energyPos/Vel itself at the start and end of a run; the flag
+         would compute them in every step (about 2 % of it) -->
+    <flag contact="disable"/>
   </option>
   <default>
     <geom contype="0" conaffinity="0"/>
