@@ -53,6 +53,8 @@ from dataclasses import dataclass, field, fields, replace
 from enum import IntEnum
 from typing import Any, Union
 
+import numpy as np
+
 from abs_mj.errors import ParameterError
 
 __all__ = [
@@ -1067,9 +1069,21 @@ class BrakeSystem:
 
         self.pressure_pa = _View(arr("pressure", ctypes.c_double))
         self.torque_nm = _View(arr("torque", ctypes.c_double))
+        # numpy views of the same C arrays, for callers that copy whole rows (the recorder)
+        self._pressure_np = np.frombuffer(self.pressure_pa._d, dtype=np.float64)
+        self._torque_np = np.frombuffer(self.torque_nm._d, dtype=np.float64)
         self.hydraulic_torque_nm = _View(arr("hyd", ctypes.c_double))
         self.regen_torque_nm = _View(arr("reg", ctypes.c_double))
         self.valve_mode = _ModeView(arr("mode", ctypes.c_int32))
+
+    def pressure_row_pa(self) -> Sequence[float]:
+        """The wheel-cylinder pressures [Pa] as an array to copy from (a numpy view of the C state
+        on the native path: one row copy instead of one element at a time; do not keep it)."""
+        return self._pressure_np if self._native is not None else self._pressure
+
+    def torque_row_nm(self) -> Sequence[float]:
+        """The brake torques [N m] as an array to copy from (see :meth:`pressure_row_pa`)."""
+        return self._torque_np if self._native is not None else self._torque
 
     @property
     def is_native(self) -> bool:

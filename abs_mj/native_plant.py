@@ -479,6 +479,15 @@ class NativePlant(Plant):
             self._err_code = 0
             self._err_obj = None
 
+    WHEEL_BLOCK_FIELDS = _PER_WHEEL
+    """Row names of :attr:`wheel_block`."""
+
+    @property
+    def wheel_block(self) -> np.ndarray:
+        """The per-wheel arrays shared with C as one (len(WHEEL_BLOCK_FIELDS), n_wheels) array, whose
+        rows are the attributes ``brake_torque_nm``, ``fz_n``, ... (a recorder copies it in one go)."""
+        return self._wheel_buf
+
     # -- installation and stepping ----------------------------------------------------------------
     @contextlib.contextmanager
     def installed(self) -> Iterator["NativePlant"]:

@@ -359,7 +359,7 @@ class Simulation:
             n_log = max(1, int(round(simc["log_period_s"] / dt)))
             max_steps = int(round(simc["max_time_s"] / dt))
             hold_steps = int(round(simc["hold_after_stop_s"] / dt))
-            rec = _Recorder(n_wheels=n, capacity=max_steps // n_log + 2)
+            rec = _Recorder(n_wheels=n, capacity=max_steps // n_log + 2, plant=plant)
             commands: list[Any] = [None] * n
             idle: list[Any] = [None] * n
             stop_step = -1
@@ -458,16 +458,19 @@ class Simulation:
         mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_BODY, plant.chassis, vel, 0)
         acc = self._acc6
         mujoco.mj_objectAcceleration(self.model, d, mujoco.mjtObj.mjOBJ_BODY, plant.chassis, acc, 0)
-        xm = d.xmat[plant.chassis]
+        a3, a4, a5 = acc[3:6].tolist()
+        x0, x1, _, x3, x4, _, x6, x7, _ = d.xmat[plant.chassis].tolist()
+        _, _, wz, vx, vy, _ = vel.tolist()
+        truth = self._truth
         return Snapshot(
             t_s=d.time, wheels=self.wheels, wheel_speed_radps=tuple(plant.omega_radps),
             nominal_radius_m=self.nominal_radius_m,
-            accel_x_mps2=float(acc[3] * xm[0] + acc[4] * xm[3] + acc[5] * xm[6]),
-            accel_y_mps2=float(acc[3] * xm[1] + acc[4] * xm[4] + acc[5] * xm[7]),
-            yaw_rate_radps=float(vel[2]), vehicle_speed_mps=math.hypot(vel[3], vel[4]),
+            accel_x_mps2=a3 * x0 + a4 * x3 + a5 * x6,
+            accel_y_mps2=a3 * x1 + a4 * x4 + a5 * x7,
+            yaw_rate_radps=wz, vehicle_speed_mps=math.hypot(vx, vy),
             master_pressure_pa=brakes.master_pressure_pa, wheel_pressure_pa=tuple(brakes.pressure_pa),
-            optimal_slip=tuple(plant.optimal_slip(i) if self._truth[i] else None
-                               for i in range(len(self.wheels))))
+            optimal_slip=tuple(plant.optimal_slip(i) if truth[i] else None for i in range(len(self.wheels)))
+            if any(truth) else (None,) * len(self.wheels))
 
     def _check_stable(self, rec: "_Recorder") -> None:
         """Stop a run whose result would be meaningless, with a clear error.
@@ -517,9 +520,9 @@ class Simulation:
         c = self.plant.chassis
         acc = self._acc6
         mujoco.mj_objectAcceleration(self.model, d, mujoco.mjtObj.mjOBJ_BODY, c, acc, 0)
-        xm = d.xmat[c]
-        return (float(acc[3] * xm[0] + acc[4] * xm[3]),
-                float(acc[3] * xm[0] + acc[4] * xm[3] + acc[5] * xm[6]))
+        a3, a4, a5 = acc[3:6].tolist()
+        x0, _, _, x3, _, _, x6, _, _ = d.xmat[c].tolist()
+        return (a3 * x0 + a4 * x3, a3 * x0 + a4 * x3 + a5 * x6)
 
     def _mech_energy(self) -> float:
         """Kinetic + potential (gravity, joint and tendon springs) + tyre vertical spring energy [J]."""
@@ -541,55 +544,60 @@ class _Recorder:
     WHEEL = ("omega_radps", "wheel_speed_mps", "radius_m", "wheel_slip", "slip_x", "slip_y", "fx_n", "fy_n",
              "fz_n", "mu_used", "pressure_pa", "torque_nm", "surface")
 
-    def __init__(self, *, n_wheels: int, capacity: int) -> None:
+    _FROM_PLANT = ("omega_radps", "wheel_speed_mps", "radius_m", "slip_x", "slip_y", "fx_n", "fy_n", "fz_n")
+
+    def __init__(self, *, n_wheels: int, capacity: int, plant: Any = None) -> None:
         self.n = 0
-        self.s = {k: np.zeros(capacity) for k in self.SCALARS}
+        # One row per log instant: the scalars are columns of one array (a row is written in one
+        # assignment) and, with a plant that keeps its per-wheel arrays in one block (NativePlant),
+        # that block is copied whole; s[name] and w[name] are column views either way.
+        self._scal = np.zeros((capacity, len(self.SCALARS)))
+        self.s = {k: self._scal[:, j] for j, k in enumerate(self.SCALARS)}
         self.w = {k: np.zeros((capacity, n_wheels)) for k in self.WHEEL}
+        fields = tuple(getattr(plant, "WHEEL_BLOCK_FIELDS", ()))
+        self._block: np.ndarray | None = None
+        if all(k in fields for k in self._FROM_PLANT) and len(getattr(plant, "wheels", ())) == n_wheels:
+            self._block = np.zeros((capacity, len(fields), n_wheels))
+            for k in self._FROM_PLANT:
+                self.w[k] = self._block[:, fields.index(k), :]
         self._vel = np.zeros(6)
         self.last_speed_mps = float("inf")
         self.last_time_s = 0.0
 
     def record(self, sim: Simulation, t: float) -> None:
         i = self.n
-        if i >= len(self.s["t_s"]):
+        if i >= len(self._scal):
             return
         m, d, plant = sim.model, sim.data, sim.plant
         c = plant.chassis
-        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, c, self._vel, 0)
-        x, y, z = d.xipos[c]
-        q = d.xquat[c]
+        vel = self._vel
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, c, vel, 0)
+        # Python floats: the same IEEE arithmetic as on numpy scalars, at a fraction of the cost
+        x, y, z = d.xipos[c].tolist()
+        q = d.xquat[c].tolist()
         w, qx, qy, qz = q
+        wx, wy, wz, vx, vy, _ = vel.tolist()
         yaw = _yaw(q)
         pitch = math.asin(max(-1.0, min(1.0, 2 * (w * qy - qz * qx))))
         roll = math.atan2(2 * (w * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
-        s = self.s
-        s["t_s"][i] = plant.eval_time_s  # MuJoCo's kinematics are those of the last evaluation
-        s["x_m"][i] = x
-        s["y_m"][i] = y
-        s["z_m"][i] = z
-        s["vx_mps"][i] = self._vel[3]
-        s["vy_mps"][i] = self._vel[4]
-        s["speed_mps"][i] = self.last_speed_mps = math.hypot(self._vel[3], self._vel[4])
-        self.last_time_s = plant.eval_time_s
-        s["yaw_rad"][i] = yaw
-        s["pitch_rad"][i] = pitch
-        s["roll_rad"][i] = roll
-        s["yaw_rate_radps"][i] = self._vel[2]
-        s["ax_mps2"][i], s["accel_x_sensor_mps2"][i] = sim._accel_x()
-        s["steering_wheel_deg"][i] = math.degrees(sim.steering_wheel_rad)
+        speed = math.hypot(vx, vy)
+        ax, ax_sensor = sim._accel_x()
+        t_eval = plant.eval_time_s  # MuJoCo's kinematics are those of the last evaluation
+        # in SCALARS order
+        self._scal[i] = (t_eval, x, y, z, vx, vy, speed, yaw, pitch, roll, wz, ax, ax_sensor,
+                         math.degrees(sim.steering_wheel_rad))
+        self.last_speed_mps = speed
+        self.last_time_s = t_eval
         wv = self.w
-        wv["omega_radps"][i] = plant.omega_radps
-        wv["wheel_speed_mps"][i] = plant.wheel_speed_mps
-        wv["radius_m"][i] = plant.radius_m
-        wv["slip_x"][i] = plant.slip_x
-        wv["slip_y"][i] = plant.slip_y
-        wv["fx_n"][i] = plant.fx_n
-        wv["fy_n"][i] = plant.fy_n
-        wv["fz_n"][i] = plant.fz_n
+        if self._block is not None:
+            self._block[i] = plant.wheel_block
+        else:
+            for k in self._FROM_PLANT:
+                wv[k][i] = getattr(plant, k)
         # wheel_slip and mu_used are derived from these columns by finish() for all rows at once
         # (a third of a row's cost when done per row); row(name, i) gives one row's during a run
-        wv["pressure_pa"][i] = sim.brakes.pressure_pa
-        wv["torque_nm"][i] = sim.brakes.torque_nm
+        wv["pressure_pa"][i] = sim.brakes.pressure_row_pa()
+        wv["torque_nm"][i] = sim.brakes.torque_row_nm()
         wv["surface"][i] = plant.surface
         self.n += 1
 
