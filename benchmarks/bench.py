@@ -137,6 +137,35 @@ def time_plant(sim, state, torques, n_steps, repeat) -> float:
     return best
 
 
+def bare_stages(sim, state, torques, n_steps) -> tuple[dict[str, float], float, int]:
+    """Where bare mj_step spends its time, from MuJoCo's own timers: ({stage: us per step},
+    us per step of the whole step, constraint rows). MuJoCo times its stages itself; the figures
+    include that timing's own cost, so they add up to a little more than the plain loop of (1)."""
+    m, d = sim.model, sim.data
+    restore(sim, state)  # mj_resetData also zeroes the timers
+    for i in range(len(sim.plant.wheels)):
+        sim.plant.brake_torque_nm[i] = torques[i]
+    with sim.plant.installed():
+        sim.plant.forward()
+    for i, wh in enumerate(sim.plant.wheels):
+        m.dof_frictionloss[wh.spin_dof] = torques[i]
+    for k in range(len(d.timer)):
+        d.timer[k].duration = 0.0
+        d.timer[k].number = 0
+    for _ in range(n_steps):
+        mujoco.mj_step(m, d)
+    T = mujoco.mjtTimer
+    stages = {"position: kinematics": T.mjTIMER_POS_KINEMATICS, "position: inertia (CRB)": T.mjTIMER_POS_INERTIA,
+              "position: make constraints": T.mjTIMER_POS_MAKE, "position: project constraints": T.mjTIMER_POS_PROJECT,
+              "velocity": T.mjTIMER_VELOCITY, "actuation": T.mjTIMER_ACTUATION,
+              "constraint solver": T.mjTIMER_CONSTRAINT, "integration (advance)": T.mjTIMER_ADVANCE}
+    out = {name: d.timer[int(t)].duration / n_steps * 1e6 for name, t in stages.items()}
+    step = d.timer[int(T.mjTIMER_STEP)].duration / n_steps * 1e6
+    named = sum(out.values())
+    out["rest (acceleration, sensors, checks)"] = step - named
+    return out, step, int(d.nefc)
+
+
 _warm: set[type] = set()
 
 
@@ -255,6 +284,17 @@ def main(argv: list[str] | None = None) -> int:
         print(row("(4) 4 x rule_based over CAN + MCAP log", w_all, s4, dt, bare))
         print(row("    (4a) the same over CAN, no MCAP", w_can, s4, dt, bare))
         print(row("    (4b) the same in-process, MCAP log", w_mcap, s4, dt, bare))
+
+    # -- the floor: where bare mj_step's time goes ------------------------------------------------
+    stages, step_us, nefc = bare_stages(py_sim, py_state, torques, n_steps)
+    _, step0_us, _ = bare_stages(py_sim, py_state, [0.0] * len(torques), n_steps)
+    print()
+    print(f"where (1) goes, MuJoCo's own stage timers ({nefc} constraint rows: the brakes' dry friction):")
+    for name, us in stages.items():
+        print(f"  {name:<38s} {us:9.2f} us/step")
+    print(f"  {'whole mj_step (timed by MuJoCo)':<38s} {step_us:9.2f} us/step")
+    print(f"  {'the same with the brakes released':<38s} {step0_us:9.2f} us/step   "
+          f"(no friction-loss rows; real-time factor {1e6 / step0_us * dt:.0f})")
 
     # -- one tyre-force evaluation ----------------------------------------------------------------
     p = py_sim.plant
