@@ -1076,6 +1076,13 @@ class BrakeSystem:
         self.regen_torque_nm = _View(arr("reg", ctypes.c_double))
         self.valve_mode = _ModeView(arr("mode", ctypes.c_int32))
 
+    def quiet_args(self, pedal: float | PressureDemand) -> tuple[int, float] | None:
+        """(address of the C state, master-pressure target) for ``NativePlant.quiet_steps``, which
+        repeats ``step`` with this pedal and the commands last given; None on the Python path."""
+        if self._native is None:
+            return None
+        return self._native_addr, self._pedal.target_pa(pedal)
+
     def pressure_row_pa(self) -> Sequence[float]:
         """The wheel-cylinder pressures [Pa] as an array to copy from (a numpy view of the C state
         on the native path: one row copy instead of one element at a time; do not keep it)."""

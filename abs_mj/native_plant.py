@@ -360,6 +360,8 @@ class NativePlant(Plant):
         self._prestep = self._lib.abs_prestep
         self._preforward = self._lib.abs_preforward
         self._callback_ptr = self._lib.abs_control_callback
+        self._callback_addr = ctypes.cast(self._callback_ptr, ctypes.c_void_p).value
+        self._quiet = self._lib.abs_quiet_steps
         self._linked = True
 
     def __setattr__(self, name: str, value) -> None:
@@ -508,6 +510,18 @@ class NativePlant(Plant):
         """One physics step with tyre-state integration (the C callback advances u, w)."""
         self._prestep(self._addr, self.data.time)
         mujoco.mj_step(self.model, self.data)
+
+    def quiet_steps(self, brake_addr: int, target_pa: float, n: int) -> int:
+        """n steps of (native brakes step, brake torques into this plant, step) in one C call, or 0
+        when that path is not available (then the caller steps in Python). ``brake_addr`` and
+        ``target_pa`` come from ``BrakeSystem.quiet_args``. Stops after a step in which the plant
+        reported an error (``error`` then says which); returns the steps done."""
+        step = native.mj_step_address(self._callback_addr) if plant_mod._active_plant is self else None
+        if step is None:
+            return 0
+        m, d = self.model, self.data
+        return self._quiet(self._addr, brake_addr, target_pa, step, m._address, d._address, d.time,
+                           m.opt.timestep, n)
 
     def forward(self) -> None:
         """Recompute forces for the current state without advancing any tyre state."""

@@ -372,8 +372,13 @@ class Simulation:
             damping = m.dof_damping
             spin_dofs = [w.spin_dof for w in plant.wheels]
             n_ctl = max(1, int(getattr(self.control, "call_every_steps", 1)))
+            # Quiet steps (nothing but brakes and plant act) run in one C call when both are native;
+            # energy accounting integrates every step in Python, so it keeps the Python loop.
+            quiet = (not accounting and getattr(brakes, "is_native", False)
+                     and callable(getattr(plant, "quiet_steps", None)))
+            k = 0
             try:
-                for k in range(max_steps + 1):
+                while k <= max_steps:
                     t = d.time
                     if k % n_log == 0:
                         rec.record(self, t)
@@ -415,6 +420,22 @@ class Simulation:
                         if braking and stop_step < 0 and rec.last_speed_mps < simc["stop_speed_mps"]:
                             stop_step = k
                             self._event(events, rec.last_time_s, "standstill", "")
+                    if quiet and braking:
+                        # steps k+1 .. nxt-1 have no log, control, driver or stop instant
+                        nxt = min(k + n_log - k % n_log, k + n_ctl - k % n_ctl, max_steps + 1)
+                        if lane is not None:
+                            nxt = min(nxt, k + n_drv - k % n_drv)
+                        if stop_step >= 0:
+                            nxt = min(nxt, max(stop_step + hold_steps, k + 1))
+                        if nxt - k > 1:
+                            args = brakes.quiet_args(driver["pedal"])
+                            done = plant.quiet_steps(args[0], args[1], nxt - k - 1) if args else 0
+                            if done == 0:
+                                quiet = False  # not available after all: the Python loop goes on
+                            k += done
+                            if plant.error is not None:
+                                raise plant.error
+                    k += 1
                 else:
                     self._event(events, d.time, "max_time", "vehicle did not come to rest")
             except Exception as exc:  # keep what was recorded; report the failure in the result
@@ -475,15 +496,18 @@ class Simulation:
     def _check_stable(self, rec: "_Recorder") -> None:
         """Stop a run whose result would be meaningless, with a clear error.
 
-        MuJoCo resets the data itself when accelerations blow up (its BADQACC warning), so a
-        diverged run would otherwise carry on from t = 0. And the plant has no body-ground contact
-        and a tyre model for wheels that stand on their tread: a car that rolls or pitches over
-        is outside it.
+        MuJoCo resets the data itself when positions, velocities or accelerations blow up (its BADQPOS,
+        BADQVEL and BADQACC warnings), so a diverged run would otherwise carry on from t = 0. And the
+        plant has no body-ground contact and a tyre model for wheels that stand on their tread: a car
+        that rolls or pitches over is outside it.
         """
         d = self.data
-        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
-            raise SimulationError(f"{self.scenario.source}: the simulation diverged (MuJoCo: unstable "
-                                  f"accelerations) near t = {rec.last_time_s:.3f} s")
+        W = mujoco.mjtWarning
+        for warning, what in ((W.mjWARN_BADQACC, "accelerations"), (W.mjWARN_BADQVEL, "velocities"),
+                              (W.mjWARN_BADQPOS, "positions")):
+            if d.warning[warning].number > 0:
+                raise SimulationError(f"{self.scenario.source}: the simulation diverged (MuJoCo: unstable "
+                                      f"{what}) near t = {rec.last_time_s:.3f} s")
         i = rec.n - 1
         if i >= 0:
             roll, pitch = rec.s["roll_rad"][i], rec.s["pitch_rad"][i]

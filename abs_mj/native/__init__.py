@@ -31,7 +31,7 @@ __all__ = ["ABI", "HERE", "SOURCES", "Surface", "Friction", "Height", "PlantStru
 HERE = Path(__file__).resolve().parent
 SOURCES = ("abs_native.c", "abs_native.h")
 LIB_BASENAME = "_abs_native"
-ABI = 5
+ABI = 6
 #: Flags of the C build (setup.py uses them too). Bit-level agreement with the Python reference
 #: needs IEEE double arithmetic exactly as written: no -ffast-math, no fused multiply-add
 #: contraction (GCC contracts by default on FMA targets such as aarch64), and sin/cos not merged
@@ -162,11 +162,43 @@ def _configure(lib: ctypes.CDLL) -> None:
         "abs_brakes_step_n": (None, [vp, d, i]),
         "abs_brakes_reset": (None, [vp]),
         "abs_bench_brakes": (d, [vp, d, ctypes.c_long]),
+        "abs_quiet_steps": (i, [vp, vp, d, vp, vp, vp, d, d, i]),
     }
     for name, (res, args) in sig.items():
         fn = getattr(lib, name)
         fn.restype = res
         fn.argtypes = args
+
+
+_mj_step: list[int | None] = []
+
+
+def mj_step_address(callback_address: int) -> int | None:
+    """Address of ``mj_step`` in the libmujoco the ``mujoco`` package runs, or None.
+
+    Call it while the plant's control callback (``callback_address``) is installed: the library
+    found next to the package counts as the one in use only if its ``mjcb_control`` holds that
+    callback (a second copy of libmujoco would have callbacks of its own). Checked once per process."""
+    if not _mj_step:
+        addr = None
+        try:
+            import glob
+            import mujoco
+            pkg = os.path.dirname(mujoco.__file__)
+            for path in sorted(glob.glob(os.path.join(pkg, "libmujoco*")) + glob.glob(os.path.join(pkg, "mujoco*.dll"))):
+                try:
+                    mj = ctypes.CDLL(path)
+                    cb = ctypes.c_void_p.in_dll(mj, "mjcb_control").value
+                    fn = ctypes.cast(mj.mj_step, ctypes.c_void_p).value
+                except (OSError, AttributeError, ValueError):
+                    continue
+                if cb == callback_address and fn:
+                    addr = fn
+                    break
+        except Exception:  # noqa: BLE001 - no fast path, the Python loop runs
+            addr = None
+        _mj_step.append(addr)
+    return _mj_step[0]
 
 
 def _open() -> tuple[ctypes.CDLL | None, str | None]:

@@ -898,6 +898,31 @@ ABS_EXPORT double abs_bench_brakes(abs_brakes_t *b, double target, long n) {
     return ((double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec)) / (double)n;
 }
 
+/* The run loop's quiet steps: n physics steps on which nothing but the brakes and the plant act
+ * (no control, log, driver or event instant; the same commands and pedal target throughout).
+ * Each is what the Python loop does per step -- BrakeSystem.step (native), the brake torques into
+ * the plant, NativePlant.step (abs_prestep, then mj_step) -- without returning to Python.
+ * step_fn is MuJoCo's own mj_step, m and d the opaque mjModel / mjData pointers: called, never
+ * dereferenced here. time is d->time before the first step; mj_step advances d->time by dt, and
+ * so does this loop, in the same double addition, so every step sees the time Python would pass.
+ * Returns the number of steps done: fewer than n when the plant reported an error in the last. */
+typedef void (*abs_mj_step_fn)(const void *m, void *d);
+
+ABS_EXPORT int abs_quiet_steps(abs_plant_t *pl, abs_brakes_t *b, double target, void *step_fn,
+                               const void *m, void *d, double time, double dt, int n) {
+    abs_mj_step_fn step = (abs_mj_step_fn)step_fn;
+    int k, i;
+    for (k = 0; k < n; k++) {
+        abs_brakes_step(b, target);
+        for (i = 0; i < pl->n_wheels; i++) pl->brake[i] = b->torque[i];
+        abs_prestep(pl, time);
+        step(m, d);
+        if (pl->error) return k + 1;
+        time = time + dt;
+    }
+    return n;
+}
+
 /* The extension is loaded with ctypes, never imported; this stub only satisfies build tools
  * that expect a Python extension module to export PyInit_<name>. */
 ABS_EXPORT void *PyInit__abs_native(void) { return NULL; }

@@ -14,7 +14,7 @@
 
 #include <stdint.h>
 
-#define ABS_NATIVE_ABI 5
+#define ABS_NATIVE_ABI 6
 #define ABS_MAX_WHEELS 4
 
 /* friction models (abs_mj.tyre) */
