@@ -31,6 +31,9 @@ check at load time, and a wrong guess would be silent corruption rather than a f
 
 Hot path per physics step, Python side: one ctypes call (brake torques into
 ``dof_frictionloss``, the time, arm the tyre-state update) and ``mujoco.mj_step``; no allocation.
+Between the run loop's control, log and driver instants, ``quiet_steps`` runs the native brakes,
+this plant and MuJoCo's own ``mj_step`` (its address from the libmujoco that holds our callback)
+for several steps in one C call, bit-identical to stepping from Python (tests/test_quiet_steps.py).
 """
 
 from __future__ import annotations

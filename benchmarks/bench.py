@@ -7,7 +7,9 @@ On the same model and the same number of physics steps, one after the other:
 1. bare ``mj_step`` (no callback; the tyre forces of the start state frozen in ``xfrc_applied``
    so the car rides as in (2); the same brake friction loss on the wheels);
 2. the plant alone -- tyres, road, brakes as dry friction, constant brake pressure -- stepped with
-   ``Plant.step()``: the Python plant, then the native plant;
+   ``Plant.step()``: the Python plant, then the native plant; then (2c) the native plant with the
+   native brake hydraulics holding 40 bar, stepped from C (``NativePlant.quiet_steps``, no Python
+   per step: what the run loop does between its control and log instants);
 3. the full run, ``abs_mj.sim.Simulation(...).run()`` (brake hydraulics, controller, recorder,
    metrics): with the Python plant, then with the native plant;
 
@@ -166,6 +168,35 @@ def bare_stages(sim, state, torques, n_steps) -> tuple[dict[str, float], float, 
     return out, step, int(d.nefc)
 
 
+def time_plant_c_loop(sim, state, n_steps, repeat) -> float:
+    """The native plant and the native brake hydraulics (40 bar held by the pedal, no ABS command)
+    stepped from C (NativePlant.quiet_steps, what the run loop uses between its instants): the
+    plant's own cost with no Python per step. inf when that path is unavailable."""
+    from abs_mj.brakes import PressureDemand
+    plant, brakes = sim.plant, sim.brakes
+    if not (is_native(plant) and brakes.is_native):
+        return math.inf
+    pedal = PressureDemand(PRESSURE_PA)
+    idle = [None] * len(plant.wheels)
+    best = math.inf
+    with plant.installed():
+        for _ in range(repeat):
+            restore(sim, state)
+            brakes.reset()
+            brakes.step(dt_s=sim.model.opt.timestep, pedal=pedal, commands=idle)
+            plant.forward()
+            addr, target = brakes.quiet_args(pedal)
+            t0 = time.perf_counter()
+            done = plant.quiet_steps(addr, target, n_steps)
+            wall = time.perf_counter() - t0
+            if plant.error is not None:
+                raise plant.error
+            if done != n_steps:
+                return math.inf
+            best = min(best, wall)
+    return best
+
+
 _warm: set[type] = set()
 
 
@@ -258,11 +289,12 @@ def main(argv: list[str] | None = None) -> int:
 
     # Round robin, best of --repeat: a load spike on a shared machine then hits one round of every
     # layer instead of every round of one layer.
-    bare = plant_py = plant_c = full_py = full_c = math.inf
+    bare = plant_py = plant_c = plant_loop = full_py = full_c = math.inf
     for _ in range(args.repeat):
         bare = min(bare, time_bare(py_sim, py_state, torques, n_steps, 1))
         plant_py = min(plant_py, time_plant(py_sim, py_state, torques, n_steps, 1))
         plant_c = min(plant_c, time_plant(c_sim, c_state, torques, n_steps, 1))
+        plant_loop = min(plant_loop, time_plant_c_loop(c_sim, c_state, n_steps, 1))
         wall, full_py_s, _ = time_full(scenario, Plant, 1)
         full_py = min(full_py, wall)
         wall, full_c_s, full_nat = time_full(scenario, NativePlant, 1)
@@ -275,6 +307,8 @@ def main(argv: list[str] | None = None) -> int:
     print(row("(1) bare mj_step", bare, sim_s, dt, bare))
     print(row("(2) plant alone, Python (Plant.step)", plant_py, sim_s, dt, bare))
     print(row("(2) plant alone, native (NativePlant.step)", plant_c, sim_s, dt, bare))
+    if math.isfinite(plant_loop):
+        print(row("    (2c) + brake hydraulics, stepped from C", plant_loop, sim_s, dt, bare))
     print(row("(3) full run, Python plant (Simulation.run)", full_py, full_py_s, dt, bare))
     print(row(f"(3) full run, native plant{'' if full_nat else ' [FELL BACK]'}", full_c, full_c_s, dt, bare))
     if args.model == "car":
