@@ -25,7 +25,8 @@ class Frame(can.Message):
     once per receiving bus; ``Message.__deepcopy__`` sends the payload bytearray and the channel
     through the generic ``copy.deepcopy`` machinery, ~70 % of the virtual bus's cost with the six
     nodes of a run. This copy is as deep (a new bytearray; the channel is copied when it is not an
-    immutable str or int) and builds the same fields."""
+    immutable str or int) and sets the same fields as ``Message.__init__`` would from them
+    (assigned directly: the keyword call of ``__init__`` was most of the remaining cost)."""
 
     __slots__ = ()
 
@@ -33,11 +34,42 @@ class Frame(can.Message):
         ch = self.channel
         if not (ch is None or isinstance(ch, (str, int))):
             ch = copy.deepcopy(ch, memo)
-        return Frame(timestamp=self.timestamp, arbitration_id=self.arbitration_id,
-                     is_extended_id=self.is_extended_id, is_remote_frame=self.is_remote_frame,
-                     is_error_frame=self.is_error_frame, channel=ch, dlc=self.dlc, data=bytearray(self.data),
-                     is_fd=self.is_fd, is_rx=self.is_rx, bitrate_switch=self.bitrate_switch,
-                     error_state_indicator=self.error_state_indicator)
+        f = _new(Frame)
+        f.timestamp = self.timestamp
+        f.arbitration_id = self.arbitration_id
+        f.is_extended_id = self.is_extended_id
+        f.is_remote_frame = self.is_remote_frame
+        f.is_error_frame = self.is_error_frame
+        f.channel = ch
+        f.is_fd = self.is_fd
+        f.is_rx = self.is_rx
+        f.bitrate_switch = self.bitrate_switch
+        f.error_state_indicator = self.error_state_indicator
+        f.data = bytearray() if self.is_remote_frame else bytearray(self.data)  # as Message.__init__
+        f.dlc = len(f.data) if self.dlc is None else self.dlc
+        return f
+
+    @classmethod
+    def standard(cls, arbitration_id: int, data: bytes, timestamp: float) -> "Frame":
+        """``Frame(arbitration_id=..., data=data, dlc=len(data), is_extended_id=False,
+        timestamp=..., is_rx=False)``, every other field at its default, without the keyword call."""
+        f = _new(cls)
+        f.timestamp = timestamp
+        f.arbitration_id = arbitration_id
+        f.is_extended_id = False
+        f.is_remote_frame = False
+        f.is_error_frame = False
+        f.channel = None
+        f.is_fd = False
+        f.is_rx = False
+        f.bitrate_switch = False
+        f.error_state_indicator = False
+        f.data = bytearray(data)
+        f.dlc = len(f.data)
+        return f
+
+
+_new = object.__new__
 
 
 _counter = itertools.count()

@@ -23,13 +23,15 @@ it returns a :class:`Check` with ``ok`` and, if not ok, the reason (``"unknown_i
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import cantools
+from cantools.database.conversion import (BaseConversion, IdentityConversion, LinearConversion,
+                                          NamedSignalConversion)
 
 DBC_PATH = Path(__file__).resolve().parent / "abs_mj.dbc"
 
@@ -133,15 +135,95 @@ class _Layout:
     cantools' strict mode does. ``None`` from :meth:`compile` when the message has a feature this
     does not handle (big-endian or float signals, multiplexing): cantools packs those."""
 
-    __slots__ = ("signals", "length", "names")
+    __slots__ = ("signals", "length", "names", "_fast", "pack", "unpack")
 
     def __init__(self, signals: list[tuple[Any, ...]], length: int) -> None:
         self.signals = signals
         self.length = length
         self.names = frozenset(sig[0] for sig in signals)
+        # The conversions written out (cantools' methods cost a call each per signal and frame):
+        # per signal (name, start, mask, signed, length, conversion, lo, hi, choices, kind, scale, offset)
+        # with kind 0: identity (raw = round(v), v = raw), 1: linear (raw = round((v - offset) / scale),
+        # v = raw * scale + offset), 2: other (cantools' own methods). The same operations on the same
+        # operands as cantools (a named conversion delegates to the plain one it wraps), so the same bits.
+        fast = []
+        for sig in signals:
+            conv = sig[5]
+            base = conv
+            if isinstance(conv, NamedSignalConversion):
+                base = BaseConversion.factory(scale=conv.scale, offset=conv.offset, choices=None,
+                                              is_float=conv.is_float)
+            if type(base) is IdentityConversion and not base.is_float:
+                kind = 0
+            elif type(base) is LinearConversion and not base.is_float:
+                kind = 1
+            else:
+                kind = 2
+            fast.append((*sig, kind, getattr(base, "scale", 1), getattr(base, "offset", 0)))
+        self._fast = tuple(fast)
+        self.pack, self.unpack = self._generate()
+
+    def _generate(self) -> tuple[Callable[[Mapping[str, float]], int | None], Callable[[bytes], dict[str, float]]]:
+        """``pack`` and ``unpack`` written out for this message (one expression per signal, no
+        loop: a frame costs a fraction of the loop's time). ``pack`` handles the common case (every
+        value and raw value in range) and hands anything else to :meth:`pack_reference`;
+        ``unpack`` does exactly what :meth:`unpack_reference` does. Constants are passed in by name,
+        so the operands are the very objects the reference uses."""
+        ns: dict[str, Any] = {"_names": self.names, "_reference": self.pack_reference, "_from": int.from_bytes}
+        get, in_range, raws, raw_ok, word, out = [], [], [], [], [], []
+        for i, (name, start, mask, signed, length, conv, lo, hi, _ch, kind, scale, offset) in enumerate(self._fast):
+            ns.update({f"_lo{i}": lo, f"_hi{i}": hi, f"_s{i}": scale, f"_o{i}": offset, f"_c{i}": conv})
+            get.append(f"    v{i} = values[{name!r}]")
+            in_range.append(f"_lo{i} <= v{i} <= _hi{i}")
+            if kind == 0:
+                raws.append(f"        r{i} = round(v{i})")
+            elif kind == 1:
+                raws.append(f"        r{i} = round((v{i} - _o{i}) / _s{i})")
+            else:
+                raws.append(f"        r{i} = int(_c{i}.numeric_scaled_to_raw(v{i}))")
+            if signed:
+                raw_ok.append(f"{-(1 << (length - 1))} <= r{i} <= {mask >> 1}")
+                raw = f"_sx((w >> {start}) & {mask}, {length})"
+            else:
+                raw_ok.append(f"0 <= r{i} <= {mask}")
+                raw = f"((w >> {start}) & {mask})"
+            word.append(f"(r{i} & {mask}) << {start}")
+            out.append(f"        {name!r}: " + (raw if kind == 0 else f"{raw} * _s{i} + _o{i}" if kind == 1
+                                                 else f"_c{i}.raw_to_scaled({raw}, False)") + ",")
+        ns["_sx"] = _sign_extend
+        src = "\n".join([
+            "def pack(values):",
+            f"    if len(values) != {len(self._fast)} or not _names.issuperset(values):",
+            "        return None",
+            *get,
+            f"    if {' and '.join(in_range)}:",
+            *raws,
+            f"        if {' and '.join(raw_ok)}:",
+            f"            return {' | '.join(word)}",
+            "    return _reference(values)",
+            "",
+            "def unpack(data):",
+            "    w = _from(data, 'little')",
+            "    return {",
+            *out,
+            "    }",
+        ])
+        exec(compile(src, f"<can_bridge.dbc layout {sorted(self.names)}>", "exec"), ns)  # noqa: S102
+        return ns["pack"], ns["unpack"]
 
     @classmethod
     def compile(cls, message: Any) -> "_Layout | None":
+        """The layout of a cantools message, built once per message object (layouts hold no state;
+        generating the code of one costs far more than a run's use of a Codec)."""
+        hit = _LAYOUTS.get(id(message))
+        if hit is not None and hit[0] is message:
+            return hit[1]
+        layout = cls._compile(message)
+        _LAYOUTS[id(message)] = (message, layout)  # the message kept alive: its id stays its own
+        return layout
+
+    @classmethod
+    def _compile(cls, message: Any) -> "_Layout | None":
         if message.is_multiplexed() or not message.signals:
             return None
         out = []
@@ -157,16 +239,22 @@ class _Layout:
                         choices))
         return cls(out, message.length)
 
-    def pack(self, values: Mapping[str, float]) -> int | None:
+    def pack_reference(self, values: Mapping[str, float]) -> int | None:
         """The payload as a little-endian integer; None if ``values`` do not name exactly the
-        message's signals (cantools then raises its own error)."""
+        message's signals or one is refused (cantools then raises its own error). (``pack`` is
+        this, generated.)"""
         if len(values) != len(self.signals) or not self.names.issuperset(values):
             return None
         word = 0
-        for name, start, mask, signed, length, conv, lo, hi, choices in self.signals:
+        for name, start, mask, signed, length, conv, lo, hi, choices, kind, scale, offset in self._fast:
             v = values[name]
             if lo <= v <= hi:
-                raw = conv.numeric_scaled_to_raw(v)
+                if kind == 0:
+                    raw = round(v)
+                elif kind == 1:
+                    raw = round((v - offset) / scale)
+                else:
+                    raw = conv.numeric_scaled_to_raw(v)
             else:  # out of range (or NaN): allowed only as a value-table entry, as in cantools
                 try:
                     raw = conv.numeric_scaled_to_raw(v)
@@ -180,19 +268,32 @@ class _Layout:
             word |= (raw & mask) << start
         return word
 
-    def unpack(self, data: bytes) -> dict[str, float]:
+    def unpack_reference(self, data: bytes) -> dict[str, float]:
+        """The physical values of a payload (``unpack`` is this, generated)."""
         word = int.from_bytes(data, "little")
         out = {}
-        for name, start, mask, signed, length, conv, *_ in self.signals:
+        for name, start, mask, signed, length, conv, _lo, _hi, _ch, kind, scale, offset in self._fast:
             raw = (word >> start) & mask
             if signed and raw >> (length - 1):
                 raw -= 1 << length
-            out[name] = conv.raw_to_scaled(raw, False)
+            if kind == 0:
+                out[name] = raw
+            elif kind == 1:
+                out[name] = raw * scale + offset
+            else:
+                out[name] = conv.raw_to_scaled(raw, False)
         return out
 
 
+_LAYOUTS: dict[int, tuple[Any, _Layout | None]] = {}
+
+
+def _sign_extend(raw: int, length: int) -> int:
+    return raw - (1 << length) if raw >> (length - 1) else raw
+
+
 class _MessageInfo:
-    __slots__ = ("message", "name", "frame_id", "length", "cs_byte", "id_bytes", "sna", "layout")
+    __slots__ = ("message", "name", "frame_id", "length", "cs_byte", "id_bytes", "crc_id", "sna", "layout")
 
     def __init__(self, message: Any) -> None:
         self.message = message
@@ -204,6 +305,11 @@ class _MessageInfo:
             raise ValueError(f"{message.name}: CHECKSUM must be a byte-aligned 8-bit Intel signal")
         self.cs_byte = cs.start // 8
         self.id_bytes = bytes((self.frame_id & 0xFF, (self.frame_id >> 8) & 0xFF))
+        crc = 0xFF
+        for b in self.id_bytes:
+            crc = _CRC8[crc ^ b]
+        self.crc_id = crc
+        """The CRC register after the data ID (the checksum of every frame starts from it)."""
         self.layout = _Layout.compile(message)
         # signals with a "signal not available" value: name -> physical value that means SNA
         self.sna: dict[str, float] = {}
@@ -259,8 +365,7 @@ class Codec:
         return c
 
     def checksum(self, name: str, data: bytes) -> int:
-        info = self._by_name[name]
-        return crc8_j1850(info.id_bytes + data[: info.cs_byte] + data[info.cs_byte + 1:])
+        return _checksum(self._by_name[name], data)
 
     def encode(self, name: str, signals: Mapping[str, float], *, counter: int,
                checksum_offset: int = 0) -> bytes:
@@ -280,7 +385,7 @@ class Codec:
             values["CHECKSUM"] = (self.checksum(name, first) + checksum_offset) % 256
             return msg.encode(values, strict=True)
         first = word.to_bytes(info.length, "little")
-        cs = (self.checksum(name, first) + checksum_offset) % 256
+        cs = (_checksum(info, first) + checksum_offset) % 256
         return (word | cs << (8 * info.cs_byte)).to_bytes(info.length, "little")
 
     def clip(self, name: str, signal: str, value: float) -> float:
@@ -290,27 +395,47 @@ class Codec:
     # -- receive side -----------------------------------------------------------------------------
     def check(self, arbitration_id: int, data: bytes, *, is_extended_id: bool = False) -> Check:
         """Check and decode one received frame; never raises."""
+        reason, name, signals, counter = self.check_fields(arbitration_id, data, is_extended_id=is_extended_id)
+        return Check(not reason, reason, name, signals, counter)
+
+    def check_fields(self, arbitration_id: int, data: bytes, *, is_extended_id: bool = False
+                     ) -> tuple[str, str, Mapping[str, float] | None, int | None]:
+        """:meth:`check` as (reason, name, signals, counter), reason "" when ok: what a node uses
+        for every frame it receives (no Check object to build)."""
         if is_extended_id:
-            return Check(False, "extended_id")
+            return "extended_id", "", None, None
         info = self._by_id.get(arbitration_id)
         if info is None:
-            return Check(False, "unknown_id")
+            return "unknown_id", "", None, None
         if len(data) != info.length:
-            return Check(False, "wrong_length", info.name)
+            return "wrong_length", info.name, None, None
+        data = bytes(data)
         try:
             if info.layout is not None:
-                signals = info.layout.unpack(bytes(data))
+                signals = info.layout.unpack(data)
             else:
-                signals = info.message.decode(bytes(data), decode_choices=False, scaling=True)
+                signals = info.message.decode(data, decode_choices=False, scaling=True)
         except Exception:  # noqa: BLE001  (cantools raises several types on bad data)
-            return Check(False, "decode_error", info.name)
-        if int(signals["CHECKSUM"]) != self.checksum(info.name, bytes(data)):
-            return Check(False, "checksum", info.name, signals, int(signals["COUNTER"]))
-        return Check(True, "", info.name, signals, int(signals["COUNTER"]))
+            return "decode_error", info.name, None, None
+        if int(signals["CHECKSUM"]) != _checksum(info, data):
+            return "checksum", info.name, signals, int(signals["COUNTER"])
+        return "", info.name, signals, int(signals["COUNTER"])
 
     def is_sna(self, name: str, signal: str, value: float) -> bool:
         sna = self._by_name[name].sna.get(signal)
         return sna is not None and abs(value - sna) < 1e-9 * max(1.0, abs(sna))
+
+
+def _checksum(info: _MessageInfo, data: bytes) -> int:
+    """crc8_j1850 over the data ID and every payload byte but the CHECKSUM byte (no joined copy)."""
+    crc = info.crc_id
+    table = _CRC8
+    cs = info.cs_byte
+    for b in data[:cs]:
+        crc = table[crc ^ b]
+    for b in data[cs + 1:]:
+        crc = table[crc ^ b]
+    return crc ^ 0xFF
 
 
 @lru_cache(maxsize=None)

@@ -102,6 +102,13 @@ class FaultInjector:
             return data[:m]
         return data + bytes(int(b) for b in self.rng.integers(0, 256, size=m - n))
 
+    def unknown_due(self, t_s: float) -> bool:
+        """True when :meth:`unknown_frames` at ``t_s`` would return frames (it changes nothing)."""
+        s = self.s
+        if not s.unknown_id_rate_hz or not (s.start_s <= t_s < s.end_s):
+            return False
+        return self._next_unknown_t is None or self._next_unknown_t <= t_s + 1e-12
+
     def unknown_frames(self, t_s: float) -> list[tuple[int, bytes]]:
         """Frames with identifiers not in the DBC due by ``t_s`` (at ``unknown_id_rate_hz``)."""
         s = self.s

@@ -139,7 +139,14 @@ class Port:
 
     def send(self, name: str, signals: Mapping[str, float], t_s: float) -> int:
         inj = self.injector
-        fate = inj.before_encode(name, t_s) if inj is not None else None
+        if inj is None:  # no fault injection: the path below without its fate tests
+            codec = self.codec
+            counter = codec.next_counter(name)
+            self.send_raw(codec.frame_id(name), codec.encode(name, signals, counter=counter), t_s,
+                          delay_s=self.latency_s)
+            self.sent[name] += 1
+            return counter
+        fate = inj.before_encode(name, t_s)
         counter = self.codec.next_counter(name, repeat=bool(fate and fate.repeat_counter))
         if fate is not None and fate.drop:
             return counter
@@ -153,8 +160,7 @@ class Port:
         return counter
 
     def send_raw(self, arbitration_id: int, data: bytes, t_s: float, *, delay_s: float = 0.0) -> None:
-        msg = Frame(arbitration_id=arbitration_id, data=data, dlc=len(data), is_extended_id=False,
-                    timestamp=t_s, is_rx=False)
+        msg = Frame.standard(arbitration_id, data, t_s)
         if self.wire is not None:
             self.wire.schedule(self, msg, delay_s)
         else:
@@ -240,12 +246,25 @@ class BusView:
         self.master_pa = {w: 0.0 for w in self.wheels}
         self.t_pressure: dict[str, float | None] = {w: None for w in self.wheels}
         self.commands: dict[str, CommandState | None] = {w: None for w in self.wheels}
+        self.commands_version = 0
+        """+1 whenever ``commands`` changes (the hydraulic unit's update depends on nothing else received)."""
         self.status: Mapping[str, float] | None = None
         self._ws_signals = {n: [(w, dbc.wheel_speed_signal(w)) for w in self.wheels
                                 if dbc.wheel_speed_message(w) == n]
                             for n in (dbc.WHEEL_SPEEDS_FRONT, dbc.WHEEL_SPEEDS_REAR)}
+        self._ws_sna: dict[str, tuple[float, float] | None] = {}
+        for n, pairs in self._ws_signals.items():
+            for _, signal in pairs:
+                sna = codec.sna_value(n, signal)
+                self._ws_sna[signal] = None if sna is None else (sna, 1e-9 * max(1.0, abs(sna)))
         self._cmd_wheel = {dbc.command_message(w): w for w in self.wheels}
         self._p_wheel = {dbc.pressure_message(w): w for w in self.wheels}
+        self._ignored_ids: dict[int, str] = {}
+        """Identifier -> name of the DBC frames this node does not use (``drain`` counts them at once)."""
+        for ident in codec.known_ids():
+            name = codec.name_of(ident)
+            if name is not None and name not in listen:
+                self._ignored_ids[ident] = name
 
     def _count(self, key: str, name: str | None) -> None:
         self.counters[key] += 1
@@ -265,19 +284,17 @@ class BusView:
                 self._count("remote_or_error", None)
                 return None
             if not is_extended_id:
-                known = self.codec.name_of(arbitration_id)
-                if known is not None and known not in self.listen:
+                known = self._ignored_ids.get(arbitration_id)
+                if known is not None:
                     self._count("ignored", known)  # a DBC frame for another node: not even decoded
                     return None
-            chk = self.codec.check(arbitration_id, data, is_extended_id=is_extended_id)
-            name = chk.name
-            if not chk.ok:
-                self._count(chk.reason, name or None)
+            reason, name, sig, counter = self.codec.check_fields(arbitration_id, data, is_extended_id=is_extended_id)
+            if reason:
+                self._count(reason, name or None)
                 if name in self._ws_signals:
                     for w, _ in self._ws_signals[name]:
-                        self.wheel[w].reason = chk.reason
+                        self.wheel[w].reason = reason
                 return None
-            counter = chk.counter
             last = self._last_counter.get(name)
             if last is not None:
                 delta = (counter - last) % dbc.COUNTER_MODULO
@@ -293,7 +310,6 @@ class BusView:
                 self.counters["frames_lost"] += delta - 1
             else:
                 self._last_counter[name] = counter
-            sig = chk.signals
             assert sig is not None
             if name in self._ws_signals:
                 self._wheel_speeds(name, sig, counter, t_s)
@@ -315,13 +331,52 @@ class BusView:
                 self.commands[self._cmd_wheel[name]] = CommandState(
                     cmd, t_s, int(sig["SRC_COUNTER"]), bool(int(sig["FALLBACK"])), int(sig["FAULT_CODE"]),
                     bool(int(sig["ACTIVE"])), bool(int(sig["FRESH"])))
+                self.commands_version += 1
             elif name == dbc.ABS_STATUS:
                 self.status = sig
-            self._count("accepted", name)
+            self.counters["accepted"] += 1  # _count("accepted", name), written out: most frames end here
+            c = self.by_message.get(name)
+            if c is None:
+                c = self.by_message[name] = Counter()
+            c["accepted"] += 1
             return name
         except Exception:  # noqa: BLE001  (a node never crashes on a frame; counted, tests assert 0)
             self.counters["handler_error"] += 1
             return None
+
+    def drain(self, bus: can.BusABC, t_s: float, on_accepted: Callable[[str], Any] | None = None,
+              limit: int = 100_000) -> int:
+        """Read every frame waiting on ``bus`` (timeout 0) and :meth:`feed` it at ``t_s``, calling
+        ``on_accepted(name)`` for each accepted one; return the number of frames read.
+
+        A DBC frame for another node (most of what a controller node hears) is counted here exactly
+        as ``feed`` counts it (rx_frames, ignored, t_last_rx), without the rest of feed."""
+        ignored = self._ignored_ids
+        counters = self.counters
+        by_message = self.by_message
+        recv = bus.recv
+        n = 0
+        while n < limit:
+            msg = recv(timeout=0.0)
+            if msg is None:
+                break
+            n += 1
+            ident = msg.arbitration_id
+            name = ignored.get(ident)
+            if name is not None and not (msg.is_extended_id or msg.is_remote_frame or msg.is_error_frame):
+                counters["rx_frames"] += 1
+                self.t_last_rx = t_s
+                counters["ignored"] += 1
+                c = by_message.get(name)
+                if c is None:
+                    c = by_message[name] = Counter()
+                c["ignored"] += 1
+                continue
+            name = self.feed(ident, bytes(msg.data), t_s, is_extended_id=bool(msg.is_extended_id),
+                             is_remote_frame=bool(msg.is_remote_frame), is_error_frame=bool(msg.is_error_frame))
+            if name is not None and on_accepted is not None:
+                on_accepted(name)
+        return n
 
     def _mark_ws(self, name: str, reason: str) -> None:
         for w, _ in self._ws_signals.get(name, ()):
@@ -332,7 +387,8 @@ class BusView:
         for w, signal in self._ws_signals[name]:
             wd = self.wheel[w]
             value = float(sig[signal])
-            if self.codec.is_sna(name, signal, value):
+            sna = self._ws_sna[signal]  # Codec.is_sna with the SNA value and its tolerance looked up once
+            if sna is not None and abs(value - sna[0]) < sna[1]:
                 wd.sna = True
                 wd.reason = "sna"
                 self.counters["sna"] += 1
@@ -368,18 +424,6 @@ class BusView:
         if self.t_accel is None or t_s - self.t_accel > self.settings.accel_timeout_s + EPS:
             return None
         return self.accel_x
-
-
-def _poll(bus: can.BusABC, view_feed: Callable[[can.Message], Any], limit: int = 100_000) -> int:
-    """Drain a bus without blocking (timeout 0); return the number of frames read."""
-    n = 0
-    while n < limit:
-        msg = bus.recv(timeout=0.0)
-        if msg is None:
-            break
-        view_feed(msg)
-        n += 1
-    return n
 
 
 # ------------------------------------------------------------------------------------------------
@@ -446,7 +490,7 @@ class ControllerNode:
     def poll(self, t_s: float) -> int:
         """Read every frame waiting on the bus (no blocking)."""
         assert self.bus is not None
-        return _poll(self.bus, lambda m: self.receive(m, t_s))
+        return self.view.drain(self.bus, t_s)
 
     # -- control ------------------------------------------------------------------------------------
     def _event(self, t_s: float, kind: str, code: int, detail: str = "") -> None:
@@ -650,6 +694,9 @@ class HydraulicUnitNode:
                            | {dbc.command_message(w) for w in self.wheels}
                            | {dbc.pressure_message(w) for w in self.wheels})
         self._listen = listen
+        self._cmd_index = {dbc.command_message(w): i for i, w in enumerate(self.wheels)}
+        self.fast_path = True
+        """False: every update is a full evaluation (tests compare the two)."""
         self.reset()
 
     def reset(self) -> None:
@@ -670,19 +717,29 @@ class HydraulicUnitNode:
         self.events: list[dict[str, Any]] = []
         self.counters: Counter[str] = Counter({"stale_holds": 0, "applied_changes": 0, "combines": 0})
         self._t_start: float | None = None
+        # The quiet window of the last full update (see update): until t_s reaches _quiet_until, while
+        # no command frame has been taken in (view.commands_version == _quiet_cmds) and no combine is
+        # due, an update changes nothing but adds _quiet_stale (the wheels held as stale) to stale_holds.
+        self._quiet_until = -INF
+        self._quiet_cmds = -1
+        self._quiet_stale = 0
 
     def receive(self, msg: can.Message, t_s: float) -> None:
         name = self.view.feed(msg.arbitration_id, bytes(msg.data), t_s, is_extended_id=bool(msg.is_extended_id),
                               is_remote_frame=bool(msg.is_remote_frame), is_error_frame=bool(msg.is_error_frame))
-        if name is not None and name.startswith("BRAKE_CMD_"):
-            w = self.wheels.index(name[-2:].lower())
-            st = self.view.commands[self.wheels[w]]
+        if name is not None:
+            self._accepted(name)
+
+    def _accepted(self, name: str) -> None:
+        wheel = self._cmd_index.get(name)
+        if wheel is not None:
+            st = self.view.commands[self.wheels[wheel]]
             if st is not None and st.fresh and not st.fallback:
-                self._pending[w] = st.src_counter
+                self._pending[wheel] = st.src_counter
 
     def poll(self, t_s: float) -> int:
         assert self.bus is not None
-        return _poll(self.bus, lambda m: self.receive(m, t_s))
+        return self.view.drain(self.bus, t_s, self._accepted)
 
     # -- sensors of the unit ------------------------------------------------------------------------
     def sample_pressures(self, t_s: float, snap: Any) -> None:
@@ -714,13 +771,24 @@ class HydraulicUnitNode:
             self.warning_lamp_t_s = t_s
 
     def update(self, t_s: float, *, combine_due: bool) -> list[BrakeCommand] | None:
-        """The commands for the brake model at ``t_s`` (None: unchanged since the last call)."""
+        """The commands for the brake model at ``t_s`` (None: unchanged since the last call).
+
+        Called on every physics step, while its inputs change only when a command frame arrives, a
+        combine is due or a time threshold (command stale / timeout) is crossed: between those, the
+        full evaluation would return None and only count the stale holds, so that is all it does.
+        (The other frames it hears matter only to the coordinator's combine.)"""
+        if (t_s < self._quiet_until and (not combine_due or self.coordinator is None)
+                and self.view.commands_version == self._quiet_cmds and self.audit is None):
+            if self._quiet_stale:
+                self.counters["stale_holds"] += self._quiet_stale
+            return None
         if self._t_start is None:
             self._t_start = t_s
         s = self.settings
         n = len(self.wheels)
         eff: list[BrakeCommand] = [None] * n
         state = ["fallback"] * n
+        stale: list[int] = []
         for i, w in enumerate(self.wheels):
             st = self.view.commands[w]
             if self.fallback[i]:
@@ -742,6 +810,7 @@ class HydraulicUnitNode:
                 eff[i] = hold_of(st.command)
                 state[i] = "stale"
                 self.counters["stale_holds"] += 1
+                stale.append(i)
             else:
                 eff[i] = st.command
                 state[i] = "fresh" if st.fresh else "held_by_node"
@@ -773,11 +842,37 @@ class HydraulicUnitNode:
                     self._pending[i] = None
         if self.audit is not None:
             self.audit.append((t_s, tuple(state), tuple(eff), tuple(out), tuple(self.fallback), input_age))
+        elif self.fast_path:
+            self._quiet_until = self._next_threshold(t_s) - EPS  # EPS: far wider than any rounding of t_s
+            self._quiet_cmds = self.view.commands_version
+            # the wheels held as stale that are still held (not fallen back later in this update)
+            self._quiet_stale = sum(1 for i in stale if not self.fallback[i])
         if out != self.applied:
             self.applied = out
             self.counters["applied_changes"] += 1
             return list(out)
         return None
+
+    def _next_threshold(self, t_s: float) -> float:
+        """The earliest time at which update's time tests (``t - t_ref > limit + EPS``) can turn
+        true for a wheel that has not fallen back, with the frames received so far."""
+        s = self.settings
+        out = INF
+        for i, w in enumerate(self.wheels):
+            if self.fallback[i]:
+                continue
+            st = self.view.commands[w]
+            if st is None:
+                t = self._t_start + s.command_timeout_s + EPS  # type: ignore[operator]
+            elif st.fallback:
+                return -INF  # (update falls back at once on such a frame: not reached)
+            else:
+                t = st.t_rx + s.command_timeout_s + EPS
+                if not t_s - st.t_rx > self.command_stale_s[i] + EPS:  # update's own test: not yet stale
+                    t = min(t, st.t_rx + self.command_stale_s[i] + EPS)
+            if t < out:
+                out = t
+        return out
 
     def _measurements(self, t_s: float) -> list[WheelMeasurement]:
         view = self.view

@@ -16,6 +16,11 @@ step while braking and does, in this order:
    the fallbacks and returns the commands for the brake model (None when unchanged); every
    ``status_period_s`` it sends ABS_STATUS.
 
+A step with nothing scheduled (no sample, control or status instant, no frame due on the wire, no
+foreign frame due) does only step 4, and the unit's update skips its evaluation while no command
+frame arrives and no threshold can be crossed; ``fast_path = False`` runs everything every step
+(same results, tests/test_can_speed.py).
+
 No threads and no wall clock: the only wall-clock read is the optional ``pace_realtime`` wait.
 Each run opens its buses on a fresh virtual channel name, so parallel runs in a process never
 cross-talk; ``close()`` (or the RunObserver ``finish``) shuts every bus down.
@@ -53,6 +58,9 @@ def frame_bits(n_bytes: int) -> int:
     """Bits on the wire of a classic CAN 2.0A data frame with ``n_bytes`` of payload, worst-case
     bit stuffing, including the 3-bit interframe space: 47 + 8n + floor((34 + 8n - 1) / 4)."""
     return 47 + 8 * n_bytes + (34 + 8 * n_bytes - 1) // 4
+
+
+_FRAME_BITS = tuple(frame_bits(n) for n in range(9))
 
 
 class _Wire:
@@ -132,6 +140,10 @@ class CanControlPath:
         self._n_status = self._steps(h.status_period_s, "hydraulic_unit.status_period_s")
         self._n_coord = min(self.steps)
         self._n_ctrl_gcd = math.gcd(*self.steps)  # no controller node is due between its multiples
+        # no sample, control instant, combine or status frame is due between multiples of this
+        self._n_any = math.gcd(self._n_ws, self._n_acc, self._n_p, self._n_status, self._n_ctrl_gcd)
+        self.fast_path = True
+        """False: every step runs the whole schedule (tests compare the two; results are the same)."""
         self.stale_after_s = config.controller.stale_after_s or 1.5 * s.wheel_speed_period_s
         self.command_stale_s = [h.command_stale_s or 1.5 * n * self.dt for n in self.steps]
         self.buses: dict[str, can.BusABC] = {}
@@ -166,6 +178,7 @@ class CanControlPath:
         self.hu: HydraulicUnitNode | None = None
         self.nodes: list[ControllerNode] = []
         self.injector: FaultInjector | None = None
+        self._receivers: list[tuple[str, can.BusABC, Any]] = []
 
     # -- life cycle -----------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -217,6 +230,12 @@ class CanControlPath:
             self.nodes.append(ControllerNode(bus, c, wheel=w, wheels=self.wheels, settings=cfg.controller,
                                              nominal_radius_m=self.nominal_radius_m,
                                              stale_after_s=self.stale_after_s, codec=codec, port=port))
+        self._receivers = [(role, bus, self.hu if role == "plant" else self.nodes[self.wheels.index(role[5:])])
+                           for role, bus in self.buses.items()]  # (role, bus, node reading it)
+        # the short cut of step needs the lockstep virtual bus (elsewhere every step waits for frames)
+        self._fast = self.fast_path and self._virtual
+        self._unknown_ids = bool(self.injector is not None and self.injector.s.unknown_id_rate_hz)
+        self.hu.fast_path = self.fast_path
         if self.audit:
             self.hu.audit = []
             for node in self.nodes:
@@ -276,7 +295,7 @@ class CanControlPath:
         n = len(msg.data)
         self.frame_counts[msg.arbitration_id] += 1
         self.frames_total += 1
-        self.frame_bits_total += frame_bits(n)
+        self.frame_bits_total += _FRAME_BITS[n] if n < 9 else frame_bits(n)
         t = float(msg.timestamp)
         if self._t_first is None:
             self._t_first = t
@@ -292,10 +311,9 @@ class CanControlPath:
 
     def _deliver(self, t_s: float) -> None:
         """Every node reads its bus until it has every frame sent to it (lockstep)."""
-        total = sum(self._sent_by.values())
-        for role, bus in self.buses.items():
+        total = self.frames_total  # every frame put on the wire, by any sender
+        for role, bus, node in self._receivers:
             expected = total if role == "plant" else total - self._sent_by[role]
-            node: Any = self.hu if role == "plant" else self.nodes[self.wheels.index(role[5:])]
             got = self._received_by[role]
             got += node.poll(t_s)
             if got < expected and not self._virtual:
@@ -329,6 +347,12 @@ class CanControlPath:
         wire = self.wire
         wire.k, wire.t = k, t_s
         assert self.sensor is not None and self.hu is not None
+        if self._fast and k % self._n_any:
+            # Most physics steps have nothing scheduled: no sample or control instant, no frame due on
+            # the wire, no foreign frame due; all the full schedule would do is the unit's update.
+            heap = wire._heap
+            if (not heap or heap[0][0] > k) and not (self._unknown_ids and self.injector.unknown_due(t_s)):  # type: ignore[union-attr]
+                return self.hu.update(t_s, combine_due=False)
         due_ws = k % self._n_ws == 0
         due_acc = k % self._n_acc == 0
         due_p = k % self._n_p == 0
