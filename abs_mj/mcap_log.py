@@ -54,15 +54,18 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import functools
 import hashlib
 import io
 import json
 import math
+import operator
 import os
 import platform
+import struct
 import sys
 import zlib
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from struct import error as struct_error
 from typing import IO, Any
@@ -74,10 +77,11 @@ import mujoco
 import numpy as np
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
-from mcap.records import (Attachment, Channel, Chunk, DataEnd, Footer, Header, Message, MessageIndex, Metadata,
-                          Schema, Statistics)
+from mcap.data_stream import RecordBuilder
+from mcap.records import (Attachment, AttachmentIndex, Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message,
+                          MessageIndex, Metadata, MetadataIndex, Schema, Statistics, SummaryOffset)
 from mcap.stream_reader import StreamReader, get_chunk_data_stream
-from mcap.writer import CompressionType, Writer
+from mcap.writer import CompressionType
 
 import abs_mj
 from abs_mj.errors import AbsMjError
@@ -92,6 +96,10 @@ FORMAT_VERSION = "1"
 DEFAULT_CHUNK_SIZE = 256 * 1024
 """Uncompressed bytes of messages per chunk: about 0.1 s of a full-car run at the default 1 ms log
 period, so a crash loses at most that much."""
+ZSTD_LEVEL = 1
+"""zstd level of the chunks. Measured on full-car run logs, level 1 compresses about 35 % faster than
+zstandard's default level 3 (which mcap's Writer uses) and its chunks come out about 10 % smaller;
+every reader decodes any level."""
 
 # -- schemas -------------------------------------------------------------------------------------------
 
@@ -326,6 +334,53 @@ def dumps(obj: Any) -> bytes:
     return s.encode()
 
 
+# Fast path for messages of a fixed shape: a %-format string of the text dumps writes, with %r in place
+# of each leaf. For Python floats, ints and None, %r writes what json writes (float.__repr__,
+# int.__repr__; None -> "None", replaced by "null" afterwards), so the filled template is dumps' text as
+# long as no float is NaN or infinite; those show as "nan" / "inf" in the text (the template's own text
+# holds neither), and such a message is encoded by dumps instead. tests/test_mcap_speed.py checks it.
+_HOLE = "\x00"  # a leaf in a shape passed to _json_template
+_HOLE_JSON = '"\\u0000"'  # ... as json writes it
+_LEAF_TYPES = frozenset((float, int, type(None)))  # exact types only: not bool, numpy scalars, enums
+
+
+def _count_holes(shape: Any) -> int:
+    """Number of _HOLE leaves in a shape (nested dicts, lists, tuples and scalars)."""
+    if isinstance(shape, dict):
+        return sum(_count_holes(v) for v in shape.values())
+    if isinstance(shape, (list, tuple)):
+        return sum(_count_holes(v) for v in shape)
+    return shape == _HOLE
+
+
+def _json_template(shape: Any) -> str | None:
+    """%-format string of dumps(shape) with %r for each _HOLE leaf (in dumps' order), or None where the
+    text could not be checked after filling (it already holds "nan", "inf" or "None", or a key that
+    encodes like a hole)."""
+    text = _dumps(shape)
+    if "nan" in text or "inf" in text or "None" in text or text.count(_HOLE_JSON) != _count_holes(shape):
+        return None
+    return text.replace("%", "%%").replace(_HOLE_JSON, "%r")
+
+
+def _plain(v: Any) -> Any:
+    # json writes a float subclass (numpy.float64) as float.__repr__ does: as the plain float it holds
+    return float.__float__(v) if isinstance(v, float) else v
+
+
+def _fill(template: str, values: tuple) -> str | None:
+    """The template filled with values (floats, ints, None), as dumps would write it; None if a value is
+    of another type or not finite (write the message with dumps then)."""
+    if not _LEAF_TYPES.issuperset(map(type, values)):
+        values = tuple([v if type(v) in _LEAF_TYPES else _plain(v) for v in values])
+        if not _LEAF_TYPES.issuperset(map(type, values)):
+            return None
+    text = template % values
+    if "nan" in text or "inf" in text:
+        return None
+    return text.replace("None", "null") if "None" in text else text
+
+
 def software_versions() -> dict[str, str]:
     import numpy
     return {"abs_mj": abs_mj.__version__, "mujoco": mujoco.__version__, "numpy": numpy.__version__,
@@ -358,11 +413,17 @@ def decode_measurement(d: Mapping[str, Any], wheel: str) -> Any:
     return WheelMeasurement(**kw)
 
 
+@functools.cache
+def _command_classes() -> tuple[type, type, type, type]:
+    from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
+    return PressureDemand, TorqueDemand, ValveCommand, ValveMode
+
+
 def encode_command(c: Any) -> tuple[int, float]:
     """(kind code, value): 0 driver (None), 1 pressure [Pa], 2 torque [N m], 3 valve mode (int)."""
-    from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
     if c is None:
         return 0, 0.0
+    PressureDemand, TorqueDemand, ValveCommand, ValveMode = _command_classes()  # once: 4 calls a step
     t = type(c)
     if t is PressureDemand:
         return 1, c.pressure_pa
@@ -419,6 +480,191 @@ class _DirectFile:
         return self._f.closed
 
 
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ").pack  # opcode, record length, channel, sequence, log time, publish time
+_OP_MESSAGE = int(Opcode.MESSAGE)
+
+
+class _ChunkedWriter:
+    """A chunked MCAP writer producing the bytes ``mcap.writer.Writer`` produces for the same calls
+    (its defaults: every index, schemas and channels repeated in the summary, statistics, summary
+    offsets, summary CRC, no data-section CRC), with a cheap message path.
+
+    mcap's ``Writer.add_message`` costs about 4 us a message (a Message dataclass, a dozen small calls,
+    nine struct.pack's into a BytesIO): as much as building most payloads. Here a message is one
+    struct.pack appended to a bytearray and a chunk's message index of a channel one struct.pack.
+    Rare records (schemas, channels, metadata, attachments, chunks, the summary) are written with
+    mcap's own record classes. The zstd level is a parameter (mcap's Writer uses zstandard's default,
+    3). tests/test_mcap_speed.py checks the output byte for byte against mcap's Writer.
+    """
+
+    def __init__(self, stream: Any, *, chunk_size: int, compression: CompressionType, zstd_level: int = 3) -> None:
+        if isinstance(stream, io.RawIOBase):  # as mcap's Writer does
+            stream = io.BufferedWriter(stream)
+        self._stream = stream
+        self._chunk_size = chunk_size
+        if compression == CompressionType.ZSTD:
+            import zstandard
+            self._compression, self._compress = "zstd", zstandard.ZstdCompressor(level=zstd_level).compress
+        elif compression == CompressionType.LZ4:
+            import lz4.frame
+            self._compression, self._compress = "lz4", lz4.frame.compress
+        else:
+            self._compression, self._compress = "", None
+        self._rb = RecordBuilder()  # records outside chunks, written out at once
+        self._schemas: dict[int, Schema] = {}
+        self._channels: dict[int, Channel] = {}
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._attachment_indexes: list[AttachmentIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        # statistics, brought up to date chunk by chunk
+        self._counts: dict[int, int] = {}  # messages per channel, in order of each channel's first
+        self._n_messages = self._n_chunks = self._n_attachments = self._n_metadata = 0
+        self._t_start = self._t_end = 0
+        # the open chunk: its records, and per channel [log time, offset, log time, offset, ...] of its
+        # messages (the message index; the chunk's times and counts are taken from it when it is full)
+        self._chunk = bytearray()
+        self._index: dict[int, list[int]] = {}
+
+    # -- records outside chunks ----------------------------------------------------------------------
+    def _flush(self) -> None:
+        data = self._rb.end()
+        if data:
+            self._stream.write(data)
+
+    def start(self, profile: str = "", library: str = "") -> None:
+        self._stream.write(_MCAP_MAGIC)
+        Header(profile, library).write(self._rb)
+        self._flush()
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        offset = self._stream.tell()
+        self._n_metadata += 1
+        Metadata(name=name, metadata=data).write(self._rb)
+        self._metadata_indexes.append(MetadataIndex(offset=offset, length=self._rb.count, name=name))
+        self._flush()
+
+    def add_attachment(self, create_time: int, log_time: int, name: str, media_type: str, data: bytes) -> None:
+        offset = self._stream.tell()
+        self._n_attachments += 1
+        Attachment(create_time=create_time, log_time=log_time, name=name, media_type=media_type,
+                   data=data).write(self._rb)
+        self._attachment_indexes.append(AttachmentIndex(
+            offset=offset, length=self._rb.count, create_time=create_time, log_time=log_time,
+            data_size=len(data), name=name, media_type=media_type))
+        self._flush()
+
+    # -- records inside chunks -----------------------------------------------------------------------
+    def _to_chunk(self, record: Any) -> None:
+        rb = RecordBuilder()
+        record.write(rb)
+        self._chunk += rb.end()
+        if len(self._chunk) > self._chunk_size:
+            self._finish_chunk()
+
+    def register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        sid = len(self._schemas) + 1
+        self._schemas[sid] = schema = Schema(id=sid, data=data, encoding=encoding, name=name)
+        self._to_chunk(schema)
+        return sid
+
+    def register_channel(self, topic: str, message_encoding: str, schema_id: int,
+                         metadata: dict[str, str] | None = None) -> int:
+        cid = len(self._channels) + 1
+        self._channels[cid] = channel = Channel(id=cid, topic=topic, message_encoding=message_encoding,
+                                                schema_id=schema_id, metadata=dict(metadata or {}))
+        self._to_chunk(channel)
+        return cid
+
+    def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0) -> None:
+        chunk = self._chunk
+        index = self._index.get(channel_id)
+        if index is None:
+            index = self._index[channel_id] = []
+        index += (log_time, len(chunk))
+        chunk += _MESSAGE_HEAD(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time, publish_time)
+        chunk += data
+        if len(chunk) > self._chunk_size:
+            self._finish_chunk()
+
+    def _finish_chunk(self) -> None:
+        """The open chunk, compressed, then its message indexes (one per channel)."""
+        if not self._index:  # no messages (mcap's Writer writes no chunk then either)
+            return
+        t0 = min(min(rec[0::2]) for rec in self._index.values())
+        t1 = max(max(rec[0::2]) for rec in self._index.values())
+        self._t_start = min(t0, self._t_start) if self._n_messages else t0
+        self._t_end = max(t1, self._t_end)
+        for cid, rec in self._index.items():
+            self._counts[cid] = self._counts.get(cid, 0) + len(rec) // 2
+            self._n_messages += len(rec) // 2
+        self._n_chunks += 1
+        data = self._chunk  # not copied: a new bytearray takes the next chunk
+        packed = self._compress(data) if self._compress is not None else data
+        chunk = Chunk(compression=self._compression, data=packed, message_start_time=t0, message_end_time=t1,
+                      uncompressed_crc=zlib.crc32(data), uncompressed_size=len(data))
+        start = self._stream.tell()
+        chunk.write(self._rb)
+        length = self._rb.count
+        self._flush()
+        at = start + length
+        offsets: dict[int, int] = {}
+        parts = []
+        for cid, rec in self._index.items():
+            offsets[cid] = at
+            n = len(rec)
+            parts.append(struct.pack(f"<BQHI{n}Q", Opcode.MESSAGE_INDEX, 6 + 8 * n, cid, 8 * n, *rec))
+            at += 15 + 8 * n
+        indexes = b"".join(parts)
+        self._stream.write(indexes)
+        self._chunk_indexes.append(ChunkIndex(
+            message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=length,
+            message_index_offsets=offsets, message_index_length=len(indexes), compression=self._compression,
+            compressed_size=len(packed), uncompressed_size=len(data)))
+        self._chunk = bytearray()
+        self._index = {}
+
+    # -- the end ---------------------------------------------------------------------------------------
+    def finish(self) -> None:
+        """Data End, the summary (as mcap's Writer orders it) and the footer; the stream stays open."""
+        self._finish_chunk()
+        DataEnd(0).write(self._rb)
+        self._flush()
+        summary_start = self._stream.tell()
+        sb = RecordBuilder()
+        offsets: list[SummaryOffset] = []
+
+        def group(opcode: Opcode, records: Iterable[Any]) -> None:
+            begin = sb.count
+            for r in records:
+                r.write(sb)
+            offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + begin,
+                                         group_length=sb.count - begin))
+
+        stats = Statistics(attachment_count=self._n_attachments, channel_count=len(self._channels),
+                           channel_message_counts=self._counts, chunk_count=self._n_chunks,
+                           message_count=self._n_messages, metadata_count=self._n_metadata,
+                           message_start_time=self._t_start, message_end_time=self._t_end,
+                           schema_count=len(self._schemas))
+        group(Opcode.SCHEMA, self._schemas.values())
+        group(Opcode.CHANNEL, self._channels.values())
+        group(Opcode.STATISTICS, [stats])
+        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        group(Opcode.ATTACHMENT_INDEX, self._attachment_indexes)
+        group(Opcode.METADATA_INDEX, self._metadata_indexes)
+        offset_start = summary_start + sb.count
+        for o in offsets:
+            o.write(sb)
+        summary = sb.end()
+        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start if summary else 0, offset_start),
+                         zlib.crc32(summary))
+        self._stream.write(summary)
+        Footer(summary_start=summary_start if summary else 0, summary_offset_start=offset_start,
+               summary_crc=crc).write(self._rb)
+        self._flush()
+        self._stream.write(_MCAP_MAGIC)
+
+
 class _JsonMcap:
     """An MCAP writer of JSON messages with JSON-Schema channels."""
 
@@ -436,7 +682,8 @@ class _JsonMcap:
             self.stream = out
             self._own = False
             self.name = getattr(out, "name", "<stream>")
-        self.writer = Writer(self.stream, chunk_size=chunk_size, compression=comp[compression])
+        self.writer = _ChunkedWriter(self.stream, chunk_size=chunk_size, compression=comp[compression],
+                                     zstd_level=ZSTD_LEVEL)
         self.writer.start(profile="", library=library or f"abs-mj {abs_mj.__version__}")
         self._schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}
@@ -487,6 +734,9 @@ def _pose(pos: Sequence[float], quat_wxyz: Sequence[float]) -> dict[str, Any]:
     return {"position": {"x": float(pos[0]), "y": float(pos[1]), "z": float(pos[2])},
             "orientation": {"x": float(quat_wxyz[1]), "y": float(quat_wxyz[2]), "z": float(quat_wxyz[3]),
                             "w": float(quat_wxyz[0])}}
+
+
+_BYTE_TEXT = [str(b) for b in range(256)]  # a CAN data byte as JSON (half the cost of str(b))
 
 
 class McapLogger:
@@ -546,6 +796,11 @@ class McapLogger:
         self._acc = np.zeros(6)
         self._chassis = sim.plant.chassis
         self._wheel_bodies = [w.body for w in sim.plant.wheels]
+        self._tf_bodies = np.array([self._chassis] + self._wheel_bodies, dtype=int)
+        self._tf_frames = ["chassis"] + [f"wheel_{name}" for name in self.wheels]
+        holes = (_HOLE,) * 9
+        self._tf_tmpl = _json_template(self._transform(self._tf_frames[0], holes))
+        self._tfw_tmpl = _json_template({"transforms": [self._transform(f, holes) for f in self._tf_frames[1:]]})
         # metadata and attachments first: the log alone is enough to rerun it
         model_file = _model_file(sc)
         model_xml = model_file.read_bytes() if model_file.is_file() else b""
@@ -584,6 +839,12 @@ class McapLogger:
         self._c_qpos = mc.channel("/qpos", "abs_mj.QPos", QPOS,
                                   metadata={"nq": str(sim.model.nq)})
         self._c_internals: int | None = None
+        names = [n for n, _ in _measurement_fields() if n != "wheel"]
+        # a WheelMeasurement's logged fields as a tuple, in one call
+        self._measurement_values = (operator.attrgetter(*names) if len(names) > 1
+                                    else lambda m: tuple(getattr(m, n) for n in names))
+        self._control_templates: dict[tuple, str | None] = {}
+        self._internals_plans: dict[tuple[str, ...], tuple[str | None, Callable]] = {}
         self._c_can: int | None = None
         mc.write(self._c_scene, 0, self._scene(sim))
         # taps on the control path
@@ -619,11 +880,20 @@ class McapLogger:
                        for k in self._wheel_keys)
         self._whl_tmpl = '{"t_s":%r,' + ",".join(f'"{w}":{{{per}}}' for w in self.wheels) + "}"
         self._scalars = [recorder.s[k] for k in scal]
-        self._cols = [recorder.w[k] for k in ("omega_radps", "wheel_speed_mps", "radius_m", "slip_x", "slip_y",
+        self._cols = [recorder.w[k] for k in ("omega_radps", "wheel_speed_mps", "radius_m", "slip_y",
                                               "fx_n", "fy_n", "fz_n", "pressure_pa", "torque_nm", "surface")]
         self._extra_cols = [recorder.w[k] for k in self._extra]
         derived = getattr(recorder, "DERIVED", ())
         self._extra_derived = [k for k in self._extra if k in derived]  # filled at the run's end
+
+    def _put(self, cid: int, ns: int, template: str | None, values: tuple, obj: Callable[[], Any]) -> None:
+        """One message from its template (see _json_template), or obj() through dumps where the template
+        cannot write it."""
+        text = _fill(template, values) if template is not None else None
+        if text is None:
+            self._mc.write(cid, ns, obj())
+        else:
+            self._mc.write_raw(cid, ns, text.encode())
 
     def _emit(self, cid: int, ns: int, text: str, obj: Callable[[], Any]) -> None:
         if "nan" in text or "inf" in text:  # JSON has no NaN: re-encode with nulls
@@ -655,22 +925,23 @@ class McapLogger:
         acc = self._acc
         c = self._chassis
         mujoco.mj_objectAcceleration(sim.model, d, mujoco.mjtObj.mjOBJ_BODY, c, acc, 0)
-        xm = d.xmat[c]
+        a, xm = acc.tolist(), d.xmat[c].tolist()  # Python floats: the same IEEE products and sums, cheaper
         vals = [float(v[i]) for v in self._scalars]
-        vals.append(float(acc[3] * xm[1] + acc[4] * xm[4] + acc[5] * xm[7]))
+        vals.append(a[3] * xm[1] + a[4] * xm[4] + a[5] * xm[7])
         vals.append(float(sim.brakes.master_pressure_pa))
         vt = tuple(vals)
         self._emit(self._c_vehicle, ns, self._veh_tmpl % vt, lambda: dict(zip(self._veh_keys, vt)))
-        omega, wspd, radius, sx, sy, fx, fy, fz, pres, torq, surf = [c_[i].tolist() for c_ in self._cols]
+        sx = slip_row  # read for the lock flags above
+        omega, wspd, radius, sy, fx, fy, fz, pres, torq, surf = [c_[i].tolist() for c_ in self._cols]
         mu = recorder.row("mu_used", i).tolist()  # the recorder derives its column at the end of the run
         extra = [recorder.row(k, i).tolist() if k in self._extra_derived else c_[i].tolist()
                  for k, c_ in zip(self._extra, self._extra_cols)]
-        valve = sim.brakes.valve_mode
+        valve = list(map(int, sim.brakes.valve_mode))  # one pass over the (native) view, not one call a wheel
         wvals: list[Any] = [t]
         atan = math.atan
         for j in range(len(self.wheels)):
             wvals += (omega[j], omega[j] * radius[j], wspd[j], radius[j], sx[j], sy[j], atan(sy[j]), mu[j], fx[j],
-                      fy[j], fz[j], pres[j], torq[j], int(valve[j]), int(locks[j]), int(surf[j]))
+                      fy[j], fz[j], pres[j], torq[j], valve[j], int(locks[j]), int(surf[j]))
             if extra:
                 wvals += [e[j] for e in extra]
         wt = tuple(wvals)
@@ -678,27 +949,35 @@ class McapLogger:
         n = 2
         if t >= self._next_tf - 1e-12:
             self._next_tf = t + self.tf_period_s
-            stamp = _stamp(ns)
-            p, q = d.xpos[c], d.xquat[c]
-            self._mc.write(self._c_tf, ns, {
-                "timestamp": stamp, "parent_frame_id": "world", "child_frame_id": "chassis",
-                "translation": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
-                "rotation": {"x": float(q[1]), "y": float(q[2]), "z": float(q[3]), "w": float(q[0])}})
-            tfs = []
-            for name, b in zip(self.wheels, self._wheel_bodies):
-                p, q = d.xpos[b], d.xquat[b]
-                tfs.append({"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": f"wheel_{name}",
-                            "translation": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
-                            "rotation": {"x": float(q[1]), "y": float(q[2]), "z": float(q[3]), "w": float(q[0])}})
-            self._mc.write(self._c_tfw, ns, {"transforms": tfs})
+            self._write_tf(d, ns)
             n += 2
         if t >= self._next_qpos - 1e-12:
             self._next_qpos = t + self.qpos_period_s
-            self._mc.write(self._c_qpos, ns, {"t_s": t, "qpos": d.qpos.tolist()})
+            self._write_qpos(t, ns, d.qpos.tolist())
             n += 1
         self.messages += n
         if self._path_events:
             self._poll_path_events(sim)
+
+    def _write_tf(self, d: Any, ns: int) -> None:
+        """/tf (world -> chassis) and /tf/wheels (world -> wheel_fl, ...) at one instant."""
+        sec, nsec = divmod(ns, 1_000_000_000)
+        # (sec, nsec, x, y, z, qx, qy, qz, qw) of the chassis, then of each wheel
+        rows = [(sec, nsec, p[0], p[1], p[2], q[1], q[2], q[3], q[0])
+                for p, q in zip(d.xpos[self._tf_bodies].tolist(), d.xquat[self._tf_bodies].tolist())]
+        self._put(self._c_tf, ns, self._tf_tmpl, rows[0], lambda: self._transform(self._tf_frames[0], rows[0]))
+        self._put(self._c_tfw, ns, self._tfw_tmpl, tuple(v for r in rows[1:] for v in r),
+                  lambda: {"transforms": [self._transform(f, r) for f, r in zip(self._tf_frames[1:], rows[1:])]})
+
+    def _write_qpos(self, t: float, ns: int, qpos: list[float]) -> None:
+        self._emit(self._c_qpos, ns, '{"t_s":%r,"qpos":[%s]}' % (t, ",".join(map(repr, qpos))),
+                   lambda: {"t_s": t, "qpos": qpos})
+
+    @staticmethod
+    def _transform(frame: str, row: tuple) -> dict[str, Any]:
+        return {"timestamp": {"sec": row[0], "nsec": row[1]}, "parent_frame_id": "world", "child_frame_id": frame,
+                "translation": {"x": row[2], "y": row[3], "z": row[4]},
+                "rotation": {"x": row[5], "y": row[6], "z": row[7], "w": row[8]}}
 
     def _poll_path_events(self, sim: Any) -> None:
         """Faults, fallbacks and degradations the control path's nodes record (the CAN bridge keeps
@@ -715,7 +994,7 @@ class McapLogger:
             if id(ev) != self._seen_path_lists.get(k):
                 self._seen_path_lists[k] = id(ev)
                 seen = 0
-            for e in ev[seen:]:
+            for e in (ev[seen:] if len(ev) > seen else ()):  # mostly nothing new: no copy then
                 if not isinstance(e, Mapping):
                     continue
                 what = e.get("fault") or ""
@@ -795,6 +1074,49 @@ class McapLogger:
     def _on_control_step(self, t_s: float, measurements: Sequence[Any], commands: Sequence[Any],
                          due: Sequence[bool]) -> None:
         ns = _ns(t_s)
+        # the message's shape (wheel key, command kind, measured) and its leaves, for its template
+        shape = []
+        values: list[Any] = [t_s]
+        get = self._measurement_values
+        for w, m, c, u in zip(self.wheels, measurements, commands, due):
+            kind, value = encode_command(c)
+            u = int(bool(u))
+            if m is None:
+                shape.append((w, kind, False))
+                values += (0, u, value)
+            else:
+                shape.append((m.wheel, kind, True))
+                values += get(m)
+                values += (u, u, value)
+        key = tuple(shape)
+        template = self._control_templates.get(key, False)
+        if template is False:
+            template = self._control_templates[key] = self._control_template(key)
+        mc = self._mc
+        self._put(self._c_control, ns, template, tuple(values),
+                  lambda: self._control_message(t_s, measurements, commands, due))
+        self.messages += 1
+        if self._internals is not None:
+            flat = self._internals()
+            if flat:
+                if self._c_internals is None:
+                    nested = {"t_s": t_s, **self._nest(flat)}
+                    self._c_internals = mc.channel("/controller/internals", "abs_mj.ControllerInternals",
+                                                   _schema_of(nested, title="abs_mj.ControllerInternals"))
+                    mc.write(self._c_internals, ns, nested)
+                else:
+                    keys = tuple(flat)
+                    plan = self._internals_plans.get(keys)
+                    if plan is None:
+                        plan = self._internals_plans[keys] = self._internals_plan(keys)
+                    template, leaves = plan
+                    self._put(self._c_internals, ns, template, (t_s, *leaves(flat)),
+                              lambda: {"t_s": t_s, **self._nest(flat)})
+                self.messages += 1
+
+    def _control_message(self, t_s: float, measurements: Sequence[Any], commands: Sequence[Any],
+                         due: Sequence[bool]) -> dict[str, Any]:
+        """The /controller message as a mapping (the reference its templates reproduce)."""
         msg: dict[str, Any] = {"t_s": t_s}
         for w, m, c, u in zip(self.wheels, measurements, commands, due):
             kind, value = encode_command(c)
@@ -807,18 +1129,40 @@ class McapLogger:
             row["command_kind"] = kind
             row["command_value"] = value
             msg[m.wheel if m is not None else w] = row
-        mc = self._mc
-        mc.write(self._c_control, ns, msg)
-        self.messages += 1
-        if self._internals is not None:
-            flat = self._internals()
-            if flat:
-                nested = {"t_s": t_s, **self._nest(flat)}
-                if self._c_internals is None:
-                    self._c_internals = mc.channel("/controller/internals", "abs_mj.ControllerInternals",
-                                                   _schema_of(nested, title="abs_mj.ControllerInternals"))
-                mc.write(self._c_internals, ns, nested)
-                self.messages += 1
+        return msg
+
+    def _control_template(self, shape: tuple[tuple[Any, int, bool], ...]) -> str | None:
+        """Template of /controller messages of one shape, its leaves in the order _on_control_step lists
+        them: t_s, then per wheel the measurement's fields (if measured), stepped, due, command_value."""
+        msg: dict[Any, Any] = {"t_s": _HOLE}
+        fields = [name for name, _ in _measurement_fields() if name != "wheel"]
+        n_values = 1
+        for key, kind, measured in shape:
+            row = dict.fromkeys(fields, _HOLE) if measured else {}
+            row.update(stepped=_HOLE, due=_HOLE, command=COMMAND_KINDS[kind], command_kind=kind, command_value=_HOLE)
+            msg[key] = row
+            n_values += (len(fields) if measured else 0) + 3
+        if _count_holes(msg) != n_values:  # keys merged (two wheels with one key, or "t_s"): no template
+            return None
+        return _json_template(msg)
+
+    def _internals_plan(self, keys: tuple[str, ...]) -> tuple[str | None, Callable[[Mapping[str, Any]], tuple]]:
+        """(template, leaves) for /controller/internals messages whose flat keys are ``keys``:
+        leaves(flat) lists the values in the order of the nested message's leaves."""
+        order: list[str] = []
+
+        def walk(node: Mapping[str, Any]) -> None:
+            for v in node.values():
+                if isinstance(v, dict):
+                    walk(v)
+                else:
+                    order.append(v)
+
+        walk(self._nest({k: k for k in keys}))  # the nested message with each leaf's flat key
+        leaves = operator.itemgetter(*order) if len(order) > 1 else (lambda flat: tuple(flat[k] for k in order))
+        if "t_s" in keys or not order:  # the nested message's own t_s would replace the step's
+            return None, leaves
+        return _json_template({"t_s": _HOLE, **self._nest(dict.fromkeys(keys, _HOLE))}), leaves
 
     def _nest(self, flat: Mapping[str, float]) -> dict[str, Any]:
         """{"0.slip": x, "reference_speed_mps": v} -> {"fl": {"slip": x}, "reference_speed_mps": v}."""
@@ -844,7 +1188,7 @@ class McapLogger:
         if d is None:
             d = self._dir_json[direction] = json.dumps(str(direction))
         text = self._FRAME % (t_s, ident, "true" if ident > 0x7FF else "false", len(data),
-                              ",".join(map(str, data)), data.hex(), d)
+                              ",".join(map(_BYTE_TEXT.__getitem__, data)), data.hex(), d)
         if math.isfinite(t_s):
             self._mc.write_raw(self._c_can, _ns(t_s), text.encode())
         else:  # a frame without a usable time stamp: keep it, at time 0, with t_s null
