@@ -376,6 +376,8 @@ class Simulation:
             # energy accounting integrates every step in Python, so it keeps the Python loop.
             quiet = (not accounting and getattr(brakes, "is_native", False)
                      and callable(getattr(plant, "quiet_steps", None)))
+            # a control path called every step may say which steps it can do without (CanControlPath)
+            next_call = getattr(self.control, "next_call_step", None) if n_ctl == 1 else None
             k = 0
             try:
                 while k <= max_steps:
@@ -422,7 +424,8 @@ class Simulation:
                             self._event(events, rec.last_time_s, "standstill", "")
                     if quiet and braking:
                         # steps k+1 .. nxt-1 have no log, control, driver or stop instant
-                        nxt = min(k + n_log - k % n_log, k + n_ctl - k % n_ctl, max_steps + 1)
+                        nxt_ctl = next_call(k, t) if next_call is not None else k + n_ctl - k % n_ctl
+                        nxt = min(k + n_log - k % n_log, nxt_ctl, max_steps + 1)
                         if lane is not None:
                             nxt = min(nxt, k + n_drv - k % n_drv)
                         if stop_step >= 0:

@@ -61,11 +61,28 @@ def _run(name: str, *, fast: bool, max_time_s: float, spec=None):
                                "faults": {"start_s": 0.1, "messages": ["BRAKE_CMD_FL", "BRAKE_CMD_RR"],
                                           "burst_rate": 0.05, "burst_frames": 6, "jitter_s": 0.003,
                                           "unknown_id_rate_hz": 300.0}}),
+    # the same without foreign frames: the run loop leaves quiet steps out while commands are stale
+    ("split_mu_100_can", 1.0, {"enabled": True, "fallback_scope": "wheel",
+                               "hydraulic_unit": {"command_stale_s": 0.006},
+                               "faults": {"start_s": 0.1, "messages": ["BRAKE_CMD_FL", "BRAKE_CMD_RR"],
+                                          "burst_rate": 0.05, "burst_frames": 6, "jitter_s": 0.003}}),
 ])
 def test_fast_path_is_the_full_evaluation(name, max_time_s, spec):
     ref, ref_steps, ref_frames, ref_can, ref_metrics = _run(name, fast=False, max_time_s=max_time_s, spec=spec)
     got, got_steps, got_frames, got_can, got_metrics = _run(name, fast=True, max_time_s=max_time_s, spec=spec)
-    assert got_steps == ref_steps  # every step: the same commands, or None (unchanged) on the same steps
+    # every step the fast run called: the same commands, or None (unchanged), as the full schedule;
+    # the steps the run loop left out (CanControlPath.next_call_step) are ones where the full
+    # schedule returned None
+    called = {k: (t, out) for k, t, out in got_steps}
+    assert set(called) <= {k for k, _, _ in ref_steps}
+    for k, t, out in ref_steps:
+        if k in called:
+            assert called[k] == (t, out), k
+        else:
+            assert out is None, k
+    if spec is None or "unknown_id_rate_hz" not in spec["faults"]:
+        if name == "split_mu_100_can":  # no foreign frames: the run loop does leave steps out
+            assert len(called) < len(ref_steps)
     assert got_frames == ref_frames
     assert json.dumps(got_can, sort_keys=True) == json.dumps(ref_can, sort_keys=True)
     assert json.dumps(got_metrics, sort_keys=True, default=str) == json.dumps(ref_metrics, sort_keys=True,
