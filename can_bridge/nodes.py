@@ -853,6 +853,19 @@ class HydraulicUnitNode:
             return list(out)
         return None
 
+    def quiet_until_s(self) -> float:
+        """Until when [s, sim time] update stays quiet (returns None, only counts the stale holds),
+        as long as no command frame arrives and no combine is due; -inf when it is not quiet now."""
+        if self.audit is not None or not self.fast_path or self.view.commands_version != self._quiet_cmds:
+            return -INF
+        return self._quiet_until
+
+    def repeat_quiet_updates(self, n: int) -> None:
+        """Count n quiet updates a caller left out (inside the window of :meth:`quiet_until_s`):
+        what n calls of update would have done."""
+        if self._quiet_stale:
+            self.counters["stale_holds"] += self._quiet_stale * n
+
     def _next_threshold(self, t_s: float) -> float:
         """The earliest time at which update's time tests (``t - t_ref > limit + EPS``) can turn
         true for a wheel that has not fallen back, with the frames received so far."""

@@ -179,7 +179,8 @@ class CanControlPath:
         self.nodes: list[ControllerNode] = []
         self.injector: FaultInjector | None = None
         self._receivers: list[tuple[str, can.BusABC, Any]] = []
-        self._last_k = 1 << 62  # no step yet: nothing missed
+        self._last_k = 1 << 62  # no step yet: nothing left out
+        self._granted = -1  # the step next_call_step last named: steps before it may be left out
 
     # -- life cycle -----------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -346,31 +347,28 @@ class CanControlPath:
         count the stale holds), so the run loop may leave them out; ``step`` then counts the stale
         holds of the steps it did not see. k + 1 whenever that cannot be shown (short cuts off, not
         the lockstep virtual bus, unknown identifiers injected, the unit audited or not quiet)."""
-        hu = self.hu
-        if not self._fast or self._unknown_ids or hu is None or hu.audit is not None or not hu.fast_path:
+        if not self._fast or self._unknown_ids or self.hu is None:
             return k + 1
-        if hu.view.commands_version != hu._quiet_cmds:
+        # the unit's next threshold, a step early (the run loop's time is t_s + j dt up to rounding)
+        quiet = self.hu.quiet_until_s() - t_s
+        if not quiet > 2.0 * self.dt:  # within two steps (or -inf: not quiet)
             return k + 1
         nxt = k + self._n_any - k % self._n_any  # the next sample, control, combine or status instant
         heap = self.wire._heap
         if heap and heap[0][0] < nxt:
             nxt = max(heap[0][0], k + 1)  # a frame due on the wire
-        # the unit's next threshold, a step early (the run loop's time is t_s + j dt up to rounding)
-        quiet = hu._quiet_until - t_s
-        if not quiet > 2.0 * self.dt:  # within two steps (or -inf: no quiet window)
-            return k + 1
         if quiet < (nxt - k) * self.dt:
             nxt = k + max(1, int(quiet / self.dt) - 1)
+        self._granted = nxt
         return nxt
 
     def step(self, *, k: int, t_s: float, sense: Callable[[], Snapshot]) -> list[BrakeCommand] | None:
         if not self._opened:
             raise RuntimeError("CanControlPath.step before reset() (or after close())")
-        missed = k - self._last_k - 1
+        if k - self._last_k > 1 and k <= self._granted and self.hu is not None:
+            # the steps the run loop left out, as next_call_step allowed
+            self.hu.repeat_quiet_updates(k - self._last_k - 1)
         self._last_k = k
-        if missed > 0 and self.hu is not None and self.hu._quiet_stale:
-            # steps the run loop left out after next_call_step: each would have counted these
-            self.hu.counters["stale_holds"] += self.hu._quiet_stale * missed
         if self.config.pace_realtime:
             self._wait_wall_clock(t_s)
         wire = self.wire
