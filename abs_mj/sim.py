@@ -485,7 +485,6 @@ class Simulation:
         a3, a4, a5 = acc[3:6].tolist()
         x0, x1, _, x3, x4, _, x6, x7, _ = d.xmat[plant.chassis].tolist()
         _, _, wz, vx, vy, _ = vel.tolist()
-        truth = self._truth
         return Snapshot(
             t_s=d.time, wheels=self.wheels, wheel_speed_radps=tuple(plant.omega_radps),
             nominal_radius_m=self.nominal_radius_m,
@@ -493,8 +492,8 @@ class Simulation:
             accel_y_mps2=a3 * x1 + a4 * x4 + a5 * x7,
             yaw_rate_radps=wz, vehicle_speed_mps=math.hypot(vx, vy),
             master_pressure_pa=brakes.master_pressure_pa, wheel_pressure_pa=tuple(brakes.pressure_pa),
-            optimal_slip=tuple(plant.optimal_slip(i) if truth[i] else None for i in range(len(self.wheels)))
-            if any(truth) else (None,) * len(self.wheels))
+            optimal_slip=tuple(plant.optimal_slip(i) if self._truth[i] else None
+                               for i in range(len(self.wheels))))
 
     def _check_stable(self, rec: "_Recorder") -> None:
         """Stop a run whose result would be meaningless, with a clear error.
