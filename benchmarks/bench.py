@@ -12,10 +12,17 @@ On the same model and the same number of physics steps, one after the other:
    per step: what the run loop does between its control and log instants);
 3. the full run, ``abs_mj.sim.Simulation(...).run()`` (brake hydraulics, controller, recorder,
    metrics): with the Python plant, then with the native plant;
+4. (full car) what issue 7 calls the full run: four rule_based controllers over the CAN bridge
+   with MCAP logging on, on split mu; and the same over CAN without MCAP, and in-process with MCAP;
 
-each as wall time per simulated second, steps per second, real-time factor and ratio to (1); then
-the cost of one tyre-force evaluation (Python ``horizontal_forces``, the C one timed inside C and
-through ctypes) and of one whole plant evaluation (all wheels, road, chassis). Best of --repeat.
+each as wall time per simulated second, steps per second, real-time factor and ratio to (1). Then
+the floors of (4) against its 20x target: the run's own CAN frames and MCAP messages, read back
+from its log, put through python-can's virtual bus, the MCAP writer and float -> JSON text with
+none of abs-mj's work, beside the same deliveries through plain deques and the same floats packed
+binary (what the two largest floors cost without python-can's virtual bus and without JSON). Then
+where bare mj_step's time goes (MuJoCo's stage timers), the cost of one tyre-force evaluation
+(Python ``horizontal_forces``, the C one timed inside C and through ctypes) and of one whole plant
+evaluation (all wheels, road, chassis). Best of --repeat.
 """
 
 from __future__ import annotations
@@ -245,6 +252,131 @@ def time_can_mcap(seconds: float, repeat: int, tmpdir: str) -> tuple[float, floa
     return best["can+mcap"], best["can"], best["direct+mcap"], sim_s
 
 
+def _numbers(obj, out: list) -> None:
+    """Every float in a decoded JSON message (ints and bools print cheaply)."""
+    if isinstance(obj, float):
+        out.append(obj)
+    elif isinstance(obj, dict):
+        for v in obj.values():
+            _numbers(v, out)
+    elif isinstance(obj, list):
+        for v in obj:
+            _numbers(v, out)
+
+
+def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
+    """What the traffic of one (4) run costs in the libraries alone, with none of abs-mj's work:
+    the run's own CAN frames and MCAP messages (read back from its log) put through python-can's
+    virtual bus as the run wires it (one plant-side bus that hears its own frames, one bus per
+    controller node, every bus drained after every instant; the run's Frame with its cheap copy), written as ready bytes by the MCAP
+    writer, and the float -> round-trip text conversion every JSON float needs. Seconds of wall time
+    (best of repeat) and counts for the whole run."""
+    import io
+    import json
+
+    import can
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType
+
+    from abs_mj.mcap_log import ZSTD_LEVEL, _ChunkedWriter
+    from can_bridge.bus import Frame, new_channel_name
+
+    with open(log_path, "rb") as f:
+        reader = make_reader(f)
+        msgs = [(c.topic, c.id, m.log_time, bytes(m.data)) for _, c, m in reader.iter_messages(log_time_order=False)]
+        summary = reader.get_summary()
+    channels = summary.channels if summary is not None else {}
+    # CAN: the frames of each instant, sent from the bus that sent them in the run
+    instants: dict[int, list[tuple[bool, Frame]]] = {}
+    for topic, _, t_ns, data in msgs:
+        if topic != "/can":
+            continue
+        fr = json.loads(data)
+        instants.setdefault(t_ns, []).append((fr["direction"] == "tx", Frame.standard(
+            fr["arbitration_id"], bytes(fr["data"]), fr["t_s"])))  # the run's frames, cheap to copy
+    n_frames = sum(len(v) for v in instants.values())
+
+    def python_can() -> tuple[float, int]:
+        kw = dict(interface="virtual", channel=new_channel_name(), preserve_timestamps=True)
+        plant = can.Bus(receive_own_messages=True, **kw)
+        ctrls = [can.Bus(**kw) for _ in range(4)]
+        buses = [plant, *ctrls]
+        got = 0
+        try:
+            t0 = time.perf_counter()
+            for frames in instants.values():
+                for from_plant, msg in frames:
+                    (plant if from_plant else ctrls[msg.arbitration_id % 4]).send(msg)
+                for bus in buses:
+                    while bus.recv(timeout=0) is not None:
+                        got += 1
+            return time.perf_counter() - t0, got
+        finally:
+            for bus in buses:
+                bus.shutdown()
+
+    def mcap_bytes() -> float:
+        w = _ChunkedWriter(io.BytesIO(), chunk_size=1024 * 1024, compression=CompressionType.ZSTD,
+                           zstd_level=ZSTD_LEVEL)
+        w.start(profile="", library="bench")
+        sid = w.register_schema(name="s", encoding="jsonschema", data=b"{}")
+        for cid in sorted(channels):
+            w.register_channel(topic=channels[cid].topic, message_encoding="json", schema_id=sid)
+        add = w.add_message
+        t0 = time.perf_counter()
+        for _, cid, t_ns, data in msgs:
+            add(cid, t_ns, data, t_ns)
+        w.finish()
+        return time.perf_counter() - t0
+
+    def plain_queues() -> float:
+        """For comparison, not a python-can bus: the same deliveries through one deque per bus
+        (one frame copy per receiver, no threads, locks or filters)."""
+        from collections import deque
+        qs = [deque() for _ in range(5)]  # 0: the plant side, which hears its own frames
+        t0 = time.perf_counter()
+        for frames in instants.values():
+            for from_plant, msg in frames:
+                own = -1 if from_plant else 1 + msg.arbitration_id % 4
+                for j, q in enumerate(qs):
+                    if j != own:
+                        q.append(msg.__deepcopy__(None))
+            for q in qs:
+                while q:
+                    q.popleft()
+        return time.perf_counter() - t0
+
+    per_msg: list[list[float]] = []
+    for topic, _, _, data in msgs:
+        if data[:1] == b"{":
+            nums: list[float] = []
+            _numbers(json.loads(data), nums)
+            per_msg.append(nums)
+    floats = [x for nums in per_msg for x in nums]
+
+    def float_text() -> float:
+        t0 = time.perf_counter()
+        list(map(repr, floats))
+        return time.perf_counter() - t0
+
+    def float_binary() -> float:
+        """For comparison: the same floats packed as little-endian doubles, a message at a time (what
+        a binary encoding such as CDR would cost instead of JSON text)."""
+        import struct
+        packs = [(struct.Struct(f"<{len(nums)}d").pack, nums) for nums in per_msg]
+        t0 = time.perf_counter()
+        for pack, nums in packs:
+            pack(*nums)
+        return time.perf_counter() - t0
+
+    best_can, deliveries = min(python_can() for _ in range(repeat))
+    return {"python_can_s": best_can, "plain_queues_s": min(plain_queues() for _ in range(repeat)),
+            "mcap_write_s": min(mcap_bytes() for _ in range(repeat)),
+            "float_text_s": min(float_text() for _ in range(repeat)),
+            "float_binary_s": min(float_binary() for _ in range(repeat)), "frames": n_frames,
+            "deliveries": deliveries, "messages": len(msgs), "floats": len(floats)}
+
+
 def sweep_throughput(workers: int, n_runs: int) -> float:
     """Runs per minute of a sweep of full-car ABS stops (stop_100_dry_asphalt_abs at 8 speeds)."""
     from abs_mj import sweep
@@ -315,9 +447,35 @@ def main(argv: list[str] | None = None) -> int:
         import tempfile
         with tempfile.TemporaryDirectory() as tmp:
             w_all, w_can, w_mcap, s4 = time_can_mcap(args.seconds, args.repeat, tmp)
+            floors = library_floors(Path(tmp) / "can+mcap-0.mcap", args.repeat)
         print(row("(4) 4 x rule_based over CAN + MCAP log", w_all, s4, dt, bare))
         print(row("    (4a) the same over CAN, no MCAP", w_can, s4, dt, bare))
         print(row("    (4b) the same in-process, MCAP log", w_mcap, s4, dt, bare))
+        # The 20x target against what (4)'s own traffic costs in the libraries, before any of our code.
+        per = 1e3 / s4  # seconds of the (4) run -> ms per simulated second
+        phys = (plant_loop if math.isfinite(plant_loop) else plant_c) / sim_s * 1e3
+        parts = [
+            ("physics: plant + brake hydraulics, (2c)" if math.isfinite(plant_loop)
+             else "physics: native plant, (2)", phys),
+            (f"python-can virtual bus: {floors['frames'] / s4:,.0f} frames, "
+             f"{floors['deliveries'] / s4:,.0f} receptions", floors["python_can_s"] * per),
+            (f"MCAP writer, ready bytes: {floors['messages'] / s4:,.0f} messages", floors["mcap_write_s"] * per),
+            (f"float -> JSON text: {floors['floats'] / s4:,.0f} floats (repr)", floors["float_text_s"] * per),
+        ]
+        total = sum(v for _, v in parts)
+        print()
+        print("(4) against 20x real time (50 ms per simulated second): its own traffic per simulated second "
+              "in the libraries alone, none of abs-mj's work (encode, checks, nodes, controllers, recorder):")
+        for name, v in parts:
+            print(f"  {name:<60s} {v:7.1f} ms")
+        print(f"  {'sum of these floors':<60s} {total:7.1f} ms   (at best {1e3 / total:.1f}x real time)")
+        print(f"  {'measured (4)':<60s} {w_all * per:7.1f} ms   ({s4 / w_all:.1f}x real time)")
+        print("  for comparison, what the two largest floors would be without python-can's virtual bus "
+              "and without JSON text:")
+        print(f"  {'the same receptions through a plain deque per bus':<60s} "
+              f"{floors['plain_queues_s'] * per:7.1f} ms")
+        print(f"  {'the same floats packed binary (struct, per message)':<60s} "
+              f"{floors['float_binary_s'] * per:7.1f} ms")
 
     # -- the floor: where bare mj_step's time goes ------------------------------------------------
     stages, step_us, nefc = bare_stages(py_sim, py_state, torques, n_steps)
