@@ -278,7 +278,7 @@ def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
     from mcap.reader import make_reader
     from mcap.writer import CompressionType
 
-    from abs_mj.mcap_log import ZSTD_LEVEL, _ChunkedWriter
+    from abs_mj.mcap_log import DEFAULT_CHUNK_SIZE, ZSTD_LEVEL, _ChunkedWriter  # as the run writes
     from can_bridge.bus import Frame, new_channel_name
 
     with open(log_path, "rb") as f:
@@ -316,7 +316,7 @@ def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
                 bus.shutdown()
 
     def mcap_bytes() -> float:
-        w = _ChunkedWriter(io.BytesIO(), chunk_size=1024 * 1024, compression=CompressionType.ZSTD,
+        w = _ChunkedWriter(io.BytesIO(), chunk_size=DEFAULT_CHUNK_SIZE, compression=CompressionType.ZSTD,
                            zstd_level=ZSTD_LEVEL)
         w.start(profile="", library="bench")
         sid = w.register_schema(name="s", encoding="jsonschema", data=b"{}")
@@ -456,7 +456,7 @@ def main(argv: list[str] | None = None) -> int:
         phys = (plant_loop if math.isfinite(plant_loop) else plant_c) / sim_s * 1e3
         parts = [
             ("physics: plant + brake hydraulics, (2c)" if math.isfinite(plant_loop)
-             else "physics: native plant, (2)", phys),
+             else f"physics: plant, (2){'' if is_native(c_sim.plant) else ' [Python: no native path]'}", phys),
             (f"python-can virtual bus: {floors['frames'] / s4:,.0f} frames, "
              f"{floors['deliveries'] / s4:,.0f} receptions", floors["python_can_s"] * per),
             (f"MCAP writer, ready bytes: {floors['messages'] / s4:,.0f} messages", floors["mcap_write_s"] * per),
