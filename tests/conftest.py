@@ -34,3 +34,19 @@ def run_scenario(**sections: Any) -> RunResult:
 @pytest.fixture
 def scenario_factory():
     return make_scenario
+
+
+@pytest.fixture
+def pretend_native_missing(monkeypatch):
+    """A function that makes abs_mj.native behave as if its library were not built (load() gives
+    None with a 'not built' reason, and the once-only fallback warning is fresh), undone after the
+    test. A function rather than a fixture's side effect, so a test can run first with the library."""
+    from abs_mj import native
+
+    def apply() -> None:
+        monkeypatch.setattr(native, "_loaded", True)
+        monkeypatch.setattr(native, "_lib", None)
+        monkeypatch.setattr(native, "_reason", "the native library _abs_native is not built (test)")
+        monkeypatch.setattr(native, "warned", set())
+    return apply
+

@@ -212,14 +212,11 @@ def test_other_configurations_use_python(params):
     bs.step(dt_s=0.0005, pedal=0.5, commands=[TorqueDemand(300.0)] * 4)
 
 
-def test_switch_and_missing_library_use_python(monkeypatch):
+def test_switch_and_missing_library_use_python(monkeypatch, pretend_native_missing):
     monkeypatch.setattr(brakes_mod, "NATIVE_BRAKES", False)
     assert not BrakeSystem(dt_s=0.0005).is_native
     monkeypatch.setattr(brakes_mod, "NATIVE_BRAKES", True)
-    monkeypatch.setattr(native, "_loaded", True)
-    monkeypatch.setattr(native, "_lib", None)
-    monkeypatch.setattr(native, "_reason", "the native library _abs_native is not built (test)")
-    monkeypatch.setattr(native, "warned", set())
+    pretend_native_missing()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         b1 = BrakeSystem(dt_s=0.0005)
@@ -263,7 +260,7 @@ def test_full_car_runs_identical(monkeypatch, name, controller):
     assert ref.energy_j == nat.energy_j
 
 
-def test_a_run_without_the_library_says_so_once(monkeypatch):
+def test_a_run_without_the_library_says_so_once(pretend_native_missing):
     """Issue 7: if the native part is missing, the run says so once (tyre forces and brakes alike)
     and goes on in Python, with the same result."""
     import scenarios
@@ -271,10 +268,7 @@ def test_a_run_without_the_library_says_so_once(monkeypatch):
 
     sc = scenarios.load("stop_100_dry_asphalt_abs").replace(sim={"max_time_s": 0.5})
     ref = Simulation(sc).run()
-    monkeypatch.setattr(native, "_loaded", True)
-    monkeypatch.setattr(native, "_lib", None)
-    monkeypatch.setattr(native, "_reason", "the native library _abs_native is not built (test)")
-    monkeypatch.setattr(native, "warned", set())
+    pretend_native_missing()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         py = Simulation(sc).run()

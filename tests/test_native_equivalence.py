@@ -458,11 +458,8 @@ def test_unknown_model_falls_back_to_python_with_one_warning():
     assert len([w for w in caught if "native path not used" in str(w.message)]) == 1
 
 
-def test_missing_library_falls_back(monkeypatch):
-    native.warned.clear()
-    monkeypatch.setattr(native, "_loaded", True)
-    monkeypatch.setattr(native, "_lib", None)
-    monkeypatch.setattr(native, "_reason", "the native library _abs_native is not built (test)")
+def test_missing_library_falls_back(pretend_native_missing):
+    pretend_native_missing()
     m = mujoco.MjModel.from_xml_path(str(model_path("quarter_rigid")))
     d = mujoco.MjData(m)
     with pytest.warns(RuntimeWarning, match="not built"):
