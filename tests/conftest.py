@@ -50,3 +50,25 @@ def pretend_native_missing(monkeypatch):
         monkeypatch.setattr(native, "warned", set())
     return apply
 
+
+def _run_grid(names: Any, scenario_names: Any, speeds_kmh: Any = None) -> dict[tuple, RunResult]:
+    """Every controller on every named scenario (and every initial speed [km/h], if given):
+    {(name, scenario): result}, or {(name, scenario, speed_kmh): result} with speeds."""
+    import scenarios
+
+    out: dict[tuple, RunResult] = {}
+    for name in names:
+        for scn in scenario_names:
+            sc = scenarios.load(scn).replace(controller={"name": name})
+            if speeds_kmh is None:
+                out[name, scn] = Simulation(sc).run()
+                continue
+            for v in speeds_kmh:
+                out[name, scn, v] = Simulation(sc.replace(vehicle={"initial_speed_kmh": v})).run()
+    return out
+
+
+@pytest.fixture(scope="session")
+def run_grid():
+    """The grid runner of the full-car controller tests (module fixtures call it once each)."""
+    return _run_grid

@@ -21,9 +21,8 @@ import math
 import pytest
 
 import controllers
-import scenarios
 from abs_mj.matrix import HOMOGENEOUS, SCENARIOS
-from abs_mj.sim import Simulation, controller_preset
+from abs_mj.sim import controller_preset
 
 CONTROLLERS = ("rule_based", "pi_slip", "constant_slip")
 SPLIT = "split_mu_100_abs"
@@ -37,14 +36,10 @@ LOCKED_M = {"stop_100_dry_asphalt_abs": 52.4, "stop_100_wet_asphalt_abs": 75.9, 
 
 
 @pytest.fixture(scope="module")
-def results():
-    out = {}
-    for name in CONTROLLERS:
-        for scn in SCENARIOS:
-            sc = scenarios.load(scn).replace(controller={"name": name})
-            assert controller_preset(sc.config) == "full_car"
-            r = Simulation(sc).run()
-            out[name, scn] = r
+def results(run_grid):
+    out = run_grid(CONTROLLERS, SCENARIOS)
+    for r in out.values():
+        assert controller_preset(r.scenario.config) == "full_car"
     return out
 
 
@@ -86,14 +81,8 @@ oracle, mauer_pi and yi_adaptive)."""
 
 
 @pytest.fixture(scope="module")
-def other_speeds():
-    out = {}
-    for name in CONTROLLERS:
-        for scn in HOMOGENEOUS:
-            for v in SPEEDS_KMH:
-                sc = scenarios.load(scn).replace(controller={"name": name}, vehicle={"initial_speed_kmh": v})
-                out[name, scn, v] = Simulation(sc).run()
-    return out
+def other_speeds(run_grid):
+    return run_grid(CONTROLLERS, HOMOGENEOUS, SPEEDS_KMH)
 
 
 @pytest.mark.parametrize("name", CONTROLLERS)

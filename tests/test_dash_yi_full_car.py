@@ -11,8 +11,6 @@ import math
 import pytest
 
 import controllers
-import scenarios
-from abs_mj.sim import Simulation
 
 CONTROLLERS = ("smc_dash", "yi_adaptive", "yi_ideal_peak_slip")
 HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")
@@ -29,24 +27,13 @@ KNOWN_LOCKS = {("yi_ideal_peak_slip", "stop_100_wet_asphalt_abs", 50.0),
 
 
 @pytest.fixture(scope="module")
-def runs():
-    out = {}
-    for name in CONTROLLERS:
-        for scn in HOMOGENEOUS + OTHERS:
-            sc = scenarios.load(scn).replace(controller={"name": name})
-            out[name, scn] = Simulation(sc).run()
-    return out
+def runs(run_grid):
+    return run_grid(CONTROLLERS, HOMOGENEOUS + OTHERS)
 
 
 @pytest.fixture(scope="module")
-def speed_runs():
-    out = {}
-    for name in CONTROLLERS:
-        for scn in HOMOGENEOUS:
-            for kmh in SPEEDS_KMH:
-                sc = scenarios.load(scn).replace(vehicle={"initial_speed_kmh": kmh}, controller={"name": name})
-                out[name, scn, kmh] = Simulation(sc).run()
-    return out
+def speed_runs(run_grid):
+    return run_grid(CONTROLLERS, HOMOGENEOUS, SPEEDS_KMH)
 
 
 @pytest.mark.parametrize("name", CONTROLLERS)

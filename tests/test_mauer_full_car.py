@@ -10,7 +10,6 @@ import math
 import pytest
 
 import scenarios
-from abs_mj.sim import Simulation
 
 CONTROLLERS = ("fuzzy_mauer", "mauer_pi")
 HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")
@@ -19,25 +18,13 @@ OTHER_SPEEDS_KMH = (50.0, 130.0)
 
 
 @pytest.fixture(scope="module")
-def runs():
-    out = {}
-    for name in CONTROLLERS:
-        for sc in SCENARIOS:
-            res = Simulation(scenarios.load(sc).replace(controller={"name": name})).run()
-            out[name, sc] = res
-    return out
+def runs(run_grid):
+    return run_grid(CONTROLLERS, SCENARIOS)
 
 
 @pytest.fixture(scope="module")
-def speed_runs():
-    out = {}
-    for name in CONTROLLERS:
-        for sc in HOMOGENEOUS:
-            for v in OTHER_SPEEDS_KMH:
-                res = Simulation(scenarios.load(sc).replace(vehicle={"initial_speed_kmh": v},
-                                                            controller={"name": name})).run()
-                out[name, sc, v] = res
-    return out
+def speed_runs(run_grid):
+    return run_grid(CONTROLLERS, HOMOGENEOUS, OTHER_SPEEDS_KMH)
 
 
 @pytest.mark.parametrize("name", CONTROLLERS)
