@@ -36,8 +36,8 @@ def _positive_int(text: str) -> int:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    import controllers
-    import scenarios
+    from abs_mj import controllers
+    from abs_mj import scenarios
     print("Scenarios (abs-mj run NAME, or a path to your own .toml):")
     for name in scenarios.names(args.tag):
         sc = scenarios.load(name)
@@ -63,7 +63,7 @@ def default_mcap_path(scenario: Any, *, controller_override: str | None = None) 
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    import scenarios
+    from abs_mj import scenarios
     from abs_mj.replay import build_simulation
     scenario = scenarios.load(args.scenario)
     if args.controller:
@@ -189,7 +189,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from scenarios import papers
+    from abs_mj.scenarios import papers
     reps = papers.load_all()
     if args.paper not in reps:
         print(f"abs-mj: error: unknown paper {args.paper!r}; allowed: {sorted(reps)}", file=sys.stderr)

@@ -16,7 +16,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from controllers.base import BrakeCommand, Controller, Coordinator, WheelMeasurement
+from abs_mj.controllers.base import BrakeCommand, Controller, Coordinator, WheelMeasurement
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100
 
 
 def controllers_for_matrix() -> list[str]:
-    import controllers
+    from abs_mj import controllers
     # yi_ideal_peak_slip and oracle need plant truth (reference bounds), kept as bounds
     return sorted(controllers.REGISTRY)
 

@@ -391,7 +391,7 @@ def software_versions() -> dict[str, str]:
 def _measurement_fields() -> tuple[tuple[str, bool], ...]:
     global MEASUREMENT_FIELDS
     if not MEASUREMENT_FIELDS:
-        from controllers.base import WheelMeasurement
+        from abs_mj.controllers.base import WheelMeasurement
         MEASUREMENT_FIELDS = tuple((f.name, "None" in str(f.type)) for f in dataclasses.fields(WheelMeasurement))
     return MEASUREMENT_FIELDS
 
@@ -403,7 +403,7 @@ def encode_measurement(m: Any) -> dict[str, Any]:
 
 def decode_measurement(d: Mapping[str, Any], wheel: str) -> Any:
     """Inverse of encode_measurement: null is None for optional fields and NaN for the others."""
-    from controllers.base import WheelMeasurement
+    from abs_mj.controllers.base import WheelMeasurement
     kw: dict[str, Any] = {"wheel": wheel}
     for name, optional in _measurement_fields():
         if name == "wheel" or name not in d:

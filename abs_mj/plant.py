@@ -22,8 +22,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-import models
-
+from abs_mj import models
 from abs_mj.errors import ModelError, SimulationError
 from abs_mj.road import Road
 from abs_mj.tyre import FrictionModel

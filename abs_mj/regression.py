@@ -47,7 +47,7 @@ def default_cases() -> list[Case]:
     """The matrix. quick: a handful that covers the plant, the rule-based ABS and a paper
     controller; full: the full-car library x {rule_based, pi_slip, oracle}, straight stops x
     {none, rule_based, pi_slip, oracle}, and every paper scenario with its own controller."""
-    import scenarios
+    from abs_mj import scenarios
     names = set(scenarios.names())
     quick = [("split_mu_100_abs", "rule_based"), ("stop_100_dry_asphalt_abs", "rule_based"),
              ("stop_100_dry_asphalt_no_abs", "none"), ("quarter_li_defined_road", "none"),
@@ -78,7 +78,7 @@ def default_cases() -> list[Case]:
 def measure(case: Case) -> dict[str, float]:
     """Run one case and return the regression metrics."""
     from abs_mj.sim import Simulation
-    import scenarios
+    from abs_mj import scenarios
     sc = scenarios.load(case.scenario).replace(controller={"name": case.controller, "params": {}})
     r = Simulation(sc).run()
     if r.error:

@@ -32,10 +32,10 @@ from typing import Any
 
 import numpy as np
 
-import controllers as controller_registry
+from abs_mj import controllers as controller_registry
 from abs_mj.scenario import Scenario
 from abs_mj.sim import RunResult, Simulation
-from controllers.baseline import FixedPressure, FixedPressureParams
+from abs_mj.controllers.baseline import FixedPressure, FixedPressureParams
 
 G = 9.81
 KMH = 1.0 / 3.6

@@ -206,8 +206,8 @@ def _can_nodes(log: RunLog, scenario: Any) -> tuple[Any, list[Any], Any]:
     command frames go to a collector)."""
     from abs_mj.replay import can_control_path
     try:
-        from can_bridge.nodes import ControllerNode, Port
-        from can_bridge.dbc import Codec
+        from abs_mj.can_bridge.nodes import ControllerNode, Port
+        from abs_mj.can_bridge.dbc import Codec
     except ImportError as exc:
         raise ReplayError(f"{log.path}: the run used the CAN bridge, which cannot be imported here: {exc}") from None
     path = can_control_path(scenario)
@@ -237,7 +237,7 @@ def _check_can(log: RunLog, scenario: Any, notes: list[str]) -> CheckResult:
     controller nodes; at each logged control instant each due node runs; its measurement (decoded from
     the frames), its command, and at the end its command frames must equal the logged ones."""
     import can
-    from can_bridge import dbc
+    from abs_mj.can_bridge import dbc
     path, nodes, wire = _can_nodes(log, scenario)
     wheels = log.wheels
     own_ids = [n.codec.frame_id(dbc.command_message(w)) for n, w in zip(nodes, wheels)]

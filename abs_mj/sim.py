@@ -18,9 +18,9 @@ from typing import Any, Protocol
 import mujoco
 import numpy as np
 
-import can_bridge
-import controllers as controller_registry
-from controllers.estimator import ReferenceSpeedEstimator
+from abs_mj import can_bridge
+from abs_mj import controllers as controller_registry
+from abs_mj.controllers.estimator import ReferenceSpeedEstimator
 from abs_mj import brakes as brakes_mod
 from abs_mj import scene
 from abs_mj import road as road_mod
@@ -663,6 +663,6 @@ class _Recorder:
 def run(scenario: Scenario | str, **kwargs: Any) -> RunResult:
     """Run a scenario (object, registered name or file path) and return its result."""
     if isinstance(scenario, str):
-        import scenarios
+        from abs_mj import scenarios
         scenario = scenarios.load(scenario)
     return Simulation(scenario, **kwargs).run()

@@ -74,7 +74,7 @@ def _apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any], *, wher
 
 def build_scenario(run: Run):
     """The validated Scenario of one sweep run."""
-    import scenarios as registry
+    from abs_mj import scenarios as registry
     from abs_mj.scenario import Scenario
     base = registry.load(run.scenario)
     data = base.to_mapping()

@@ -23,7 +23,7 @@ import pytest
 
 
 def _scenario(name_or_path: Any, **sections: Any):
-    import scenarios
+    from abs_mj import scenarios
     sc = scenarios.load(name_or_path)
     return sc.replace(**sections) if sections else sc
 

@@ -231,7 +231,7 @@ def time_can_mcap(seconds: float, repeat: int, tmpdir: str) -> tuple[float, floa
     """Layer (4), what issue 7 calls the full run: four rule_based controllers over the CAN bridge
     with MCAP logging on, on split mu. Returns (wall CAN+MCAP, wall CAN only, wall direct+MCAP,
     simulated seconds), best of repeat."""
-    import scenarios
+    from abs_mj import scenarios
     from abs_mj.mcap_log import McapLogger
     base = scenarios.load("split_mu_100_can").replace(sim={"max_time_s": seconds})
     direct = base.replace(can={"enabled": False})
@@ -279,7 +279,7 @@ def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
     from mcap.writer import CompressionType
 
     from abs_mj.mcap_log import DEFAULT_CHUNK_SIZE, ZSTD_LEVEL, _ChunkedWriter  # as the run writes
-    from can_bridge.bus import Frame, new_channel_name
+    from abs_mj.can_bridge.bus import Frame, new_channel_name
 
     with open(log_path, "rb") as f:
         reader = make_reader(f)

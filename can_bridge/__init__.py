@@ -18,11 +18,11 @@ the safety rules, :mod:`can_bridge.config` for every ``[can]`` field, :mod:`can_
 the counter and checksum.
 """
 
-from can_bridge.bus import open_buses, open_virtual_channels
-from can_bridge.config import CanConfig, validate
-from can_bridge.dbc import DBC_PATH, Codec, FaultCode, load_db
-from can_bridge.nodes import ControllerNode, HydraulicUnitNode, SensorNode
-from can_bridge.path import CanControlPath, make_control_path
+from abs_mj.can_bridge.bus import open_buses, open_virtual_channels
+from abs_mj.can_bridge.config import CanConfig, validate
+from abs_mj.can_bridge.dbc import DBC_PATH, Codec, FaultCode, load_db
+from abs_mj.can_bridge.nodes import ControllerNode, HydraulicUnitNode, SensorNode
+from abs_mj.can_bridge.path import CanControlPath, make_control_path
 
 __all__ = ["DBC_PATH", "CanConfig", "CanControlPath", "Codec", "ControllerNode", "FaultCode",
            "HydraulicUnitNode", "SensorNode", "load_db", "make_control_path", "open_buses",

@@ -18,7 +18,7 @@ from typing import Any
 
 import can
 
-from can_bridge.config import BusSettings
+from abs_mj.can_bridge.config import BusSettings
 
 class Frame(can.Message):
     """A ``can.Message`` with a cheaper deep copy. python-can's virtual bus deep-copies every frame

@@ -80,7 +80,7 @@ from types import MappingProxyType
 from typing import Any
 
 from abs_mj.errors import ParameterError, ScenarioError
-from can_bridge.dbc import WHEEL_KEYS, load_db
+from abs_mj.can_bridge.dbc import WHEEL_KEYS, load_db
 
 INF = math.inf
 
@@ -362,8 +362,7 @@ def _faults(where: str, spec: Any) -> FaultSettings:
 def _assignments(where: str, spec: Any) -> tuple[ControllerAssignment, ...]:
     if not isinstance(spec, Mapping):
         raise ScenarioError(f"{where}: expected a table of wheels, e.g. fl = \"rule_based\"")
-    import controllers as registry
-
+    from abs_mj import controllers as registry
     out = []
     for wheel, value in spec.items():
         w = f"{where}.{wheel}"

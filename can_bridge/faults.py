@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from can_bridge.config import FaultSettings
+from abs_mj.can_bridge.config import FaultSettings
 
 
 @dataclass

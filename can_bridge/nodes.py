@@ -38,12 +38,12 @@ import can
 import numpy as np
 
 from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
-from can_bridge import dbc
-from can_bridge.bus import Frame
-from can_bridge.config import ControllerNodeSettings, HydraulicUnitSettings, SensorFault, SensorSettings
-from can_bridge.dbc import Codec, FaultCode
-from can_bridge.faults import FaultInjector
-from controllers.base import BrakeCommand, WheelMeasurement
+from abs_mj.can_bridge import dbc
+from abs_mj.can_bridge.bus import Frame
+from abs_mj.can_bridge.config import ControllerNodeSettings, HydraulicUnitSettings, SensorFault, SensorSettings
+from abs_mj.can_bridge.dbc import Codec, FaultCode
+from abs_mj.can_bridge.faults import FaultInjector
+from abs_mj.controllers.base import BrakeCommand, WheelMeasurement
 
 KMH = 1.0 / 3.6
 BAR_PA = 1.0e5
@@ -452,7 +452,7 @@ class ControllerNode:
         self.settings = settings
         self.nominal_radius_m = float(nominal_radius_m)
         if estimator is None:
-            from controllers.estimator import ReferenceSpeedEstimator
+            from abs_mj.controllers.estimator import ReferenceSpeedEstimator
             estimator = ReferenceSpeedEstimator()
         self.estimator = estimator
         self.stale_after_s = stale_after_s if stale_after_s else (settings.stale_after_s or 0.015)
@@ -678,7 +678,7 @@ class HydraulicUnitNode:
         self.fallback_scope = fallback_scope
         self.nominal_radius_m = nominal_radius_m
         if estimator is None and coordinator is not None:
-            from controllers.estimator import ReferenceSpeedEstimator
+            from abs_mj.controllers.estimator import ReferenceSpeedEstimator
             estimator = ReferenceSpeedEstimator()
         self.estimator = estimator
         self.on_applied = on_applied

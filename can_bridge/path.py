@@ -43,13 +43,13 @@ import numpy as np
 
 from abs_mj.control import Snapshot
 from abs_mj.errors import ScenarioError
-from can_bridge import dbc
-from can_bridge.bus import close_bus, open_bus, resolve_config
-from can_bridge.config import CanConfig
-from can_bridge.dbc import Codec
-from can_bridge.faults import FaultInjector
-from can_bridge.nodes import ControllerNode, HydraulicUnitNode, Port, SensorNode
-from controllers.base import BrakeCommand, WheelMeasurement
+from abs_mj.can_bridge import dbc
+from abs_mj.can_bridge.bus import close_bus, open_bus, resolve_config
+from abs_mj.can_bridge.config import CanConfig
+from abs_mj.can_bridge.dbc import Codec
+from abs_mj.can_bridge.faults import FaultInjector
+from abs_mj.can_bridge.nodes import ControllerNode, HydraulicUnitNode, Port, SensorNode
+from abs_mj.controllers.base import BrakeCommand, WheelMeasurement
 
 FrameListener = Callable[[float, int, bytes, str], None]
 
@@ -507,8 +507,7 @@ def make_control_path(*, config: CanConfig, controllers: Sequence[Any], coordina
     Controllers with ``needs_truth`` are refused. Errors are
     :class:`ScenarioError` naming ``where`` (e.g. ``f"{scenario.source}: can"``).
     """
-    import controllers as registry
-
+    from abs_mj import controllers as registry
     if len(controllers) != len(wheels):
         raise ScenarioError(f"{where}: {len(controllers)} controllers for {len(wheels)} wheels {wheels}")
     for w in wheels:

@@ -12,12 +12,12 @@ from typing import Any
 import can
 import pytest
 
-from can_bridge import dbc
-from can_bridge.bus import close_bus, new_channel_name, open_bus, open_buses, open_virtual_channels
-from can_bridge.config import validate
-from can_bridge.dbc import Codec
-from can_bridge.nodes import is_release
-from can_bridge.path import CanControlPath, make_control_path
+from abs_mj.can_bridge import dbc
+from abs_mj.can_bridge.bus import close_bus, new_channel_name, open_bus, open_buses, open_virtual_channels
+from abs_mj.can_bridge.config import validate
+from abs_mj.can_bridge.dbc import Codec
+from abs_mj.can_bridge.nodes import is_release
+from abs_mj.can_bridge.path import CanControlPath, make_control_path
 
 
 @pytest.fixture(autouse=True)

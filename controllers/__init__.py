@@ -7,14 +7,14 @@ builds one per wheel.
 
 from __future__ import annotations
 
-from controllers.base import (PRESETS, REGISTRY, Controller, ControllerInfo, Coordinator, WheelMeasurement, make,
+from abs_mj.controllers.base import (PRESETS, REGISTRY, Controller, ControllerInfo, Coordinator, WheelMeasurement, make,
                               make_coordinator, register, resolve_preset)
-from controllers import baseline as _baseline  # noqa: F401  (registers the baselines)
+from abs_mj.controllers import baseline as _baseline  # noqa: F401  (registers the baselines)
 
 __all__ = ["PRESETS", "REGISTRY", "Controller", "ControllerInfo", "Coordinator", "WheelMeasurement", "make",
            "make_coordinator", "register", "resolve_preset"]
-from controllers import li2020 as _li2020  # noqa: F401
-from controllers import mauer1995 as _mauer1995  # noqa: F401
-from controllers import estimator as _estimator, rule_based as _rule_based, slip as _slip  # noqa: F401,E402  (registers rule_based, pi_slip, constant_slip, oracle)
-from controllers import dash2012 as _dash2012  # noqa: F401
-from controllers import yi2002 as _yi2002  # noqa: F401
+from abs_mj.controllers import li2020 as _li2020  # noqa: F401
+from abs_mj.controllers import mauer1995 as _mauer1995  # noqa: F401
+from abs_mj.controllers import estimator as _estimator, rule_based as _rule_based, slip as _slip  # noqa: F401,E402  (registers rule_based, pi_slip, constant_slip, oracle)
+from abs_mj.controllers import dash2012 as _dash2012  # noqa: F401
+from abs_mj.controllers import yi2002 as _yi2002  # noqa: F401

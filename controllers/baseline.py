@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from abs_mj.brakes import PressureDemand
 from abs_mj.errors import ParameterError
-from controllers.base import BrakeCommand, WheelMeasurement, register
+from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
 
 
 @register("none", description="No ABS: the pedal passes straight through (wheels lock on hard braking)",

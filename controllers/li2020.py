@@ -90,8 +90,8 @@ from dataclasses import dataclass
 
 from abs_mj.brakes import TorqueDemand
 from abs_mj.errors import ParameterError
-from controllers.base import BrakeCommand, WheelMeasurement, register
-from controllers.rule_based import AbsCoordinator
+from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
+from abs_mj.controllers.rule_based import AbsCoordinator
 
 __all__ = [
     "AFSMC_CENTRES",

@@ -69,9 +69,9 @@ import numpy as np
 
 from abs_mj.brakes import TorqueDemand
 from abs_mj.errors import ParameterError
-from controllers.base import BrakeCommand, WheelMeasurement, register
-from controllers.estimator import RollingRadiusAdaptation
-from controllers.rule_based import AbsCoordinator
+from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
+from abs_mj.controllers.estimator import RollingRadiusAdaptation
+from abs_mj.controllers.rule_based import AbsCoordinator
 
 __all__ = [
     "CLASSES",

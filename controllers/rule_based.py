@@ -60,8 +60,8 @@ from enum import IntEnum
 
 from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
 from abs_mj.errors import ParameterError
-from controllers.base import BrakeCommand, WheelMeasurement, register
-from controllers.estimator import G_MPS2, RollingRadiusAdaptation
+from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
+from abs_mj.controllers.estimator import G_MPS2, RollingRadiusAdaptation
 
 __all__ = ["COORDINATOR_FIELDS", "AbsCoordinator", "Phase", "RuleBasedAbs", "RuleBasedParams"]
 

@@ -38,9 +38,9 @@ from dataclasses import dataclass, fields
 
 from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
 from abs_mj.errors import ParameterError
-from controllers.base import BrakeCommand, WheelMeasurement, register
-from controllers.estimator import G_MPS2, RollingRadiusAdaptation
-from controllers.rule_based import AbsCoordinator, _periods
+from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
+from abs_mj.controllers.estimator import G_MPS2, RollingRadiusAdaptation
+from abs_mj.controllers.rule_based import AbsCoordinator, _periods
 
 __all__ = ["ConstantSlip", "ConstantSlipParams", "OracleParams", "OracleSlip", "PiSlip", "PiSlipParams"]
 

@@ -89,9 +89,9 @@ from typing import Sequence
 from abs_mj.brakes import PressureDemand
 from abs_mj.errors import ParameterError
 from abs_mj.tyre import YI_SLIP_LIMIT, YI_TABLE_I_THETA, yi_peak
-from controllers.base import BrakeCommand, WheelMeasurement, register
-from controllers.estimator import RollingRadiusAdaptation
-from controllers.rule_based import AbsCoordinator
+from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
+from abs_mj.controllers.estimator import RollingRadiusAdaptation
+from abs_mj.controllers.rule_based import AbsCoordinator
 
 __all__ = [
     "G_MPS2",

@@ -52,7 +52,7 @@ class Suite:
 
 SUITE = Suite()
 
-from scenarios import builtin as _builtin  # noqa: E402,F401  (registers the Python-defined scenarios)
+from abs_mj.scenarios import builtin as _builtin  # noqa: E402,F401  (registers the Python-defined scenarios)
 
 
 def _register_files() -> None:

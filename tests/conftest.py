@@ -54,8 +54,7 @@ def pretend_native_missing(monkeypatch):
 def _run_grid(names: Any, scenario_names: Any, speeds_kmh: Any = None) -> dict[tuple, RunResult]:
     """Every controller on every named scenario (and every initial speed [km/h], if given):
     {(name, scenario): result}, or {(name, scenario, speed_kmh): result} with speeds."""
-    import scenarios
-
+    from abs_mj import scenarios
     out: dict[tuple, RunResult] = {}
     for name in names:
         for scn in scenario_names:

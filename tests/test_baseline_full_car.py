@@ -20,7 +20,7 @@ import math
 
 import pytest
 
-import controllers
+from abs_mj import controllers
 from abs_mj.matrix import HOMOGENEOUS, SCENARIOS
 from abs_mj.sim import controller_preset
 

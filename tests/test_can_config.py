@@ -8,11 +8,11 @@ import tomllib
 
 import pytest
 
-import can_bridge
-import scenarios
+from abs_mj import can_bridge
+from abs_mj import scenarios
 from abs_mj.errors import ScenarioError
-from can_bridge import CanConfig, validate
-from can_bridge.testing import build_path, no_bus_left_open  # noqa: F401  (autouse fixture)
+from abs_mj.can_bridge import CanConfig, validate
+from abs_mj.can_bridge.testing import build_path, no_bus_left_open  # noqa: F401  (autouse fixture)
 
 
 def test_defaults():
@@ -76,7 +76,7 @@ def test_rejections_name_where_field_and_allowed(spec, needle):
 
 
 def test_truth_controllers_are_refused():
-    import controllers
+    from abs_mj import controllers
     truthy = [n for n, info in controllers.REGISTRY.items()
               if getattr(info.factory, "needs_truth", False)]
     if not truthy:
@@ -86,7 +86,7 @@ def test_truth_controllers_are_refused():
 
 
 def test_make_control_path_refuses_truth_controllers():
-    import controllers
+    from abs_mj import controllers
     name = next((n for n in ("oracle",) if n in controllers.REGISTRY), None)
     if name is None:
         pytest.skip("no oracle controller registered")

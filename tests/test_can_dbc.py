@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from can_bridge import dbc
-from can_bridge.dbc import Codec, crc8_j1850, load_db
-from can_bridge.testing import no_bus_left_open  # noqa: F401  (autouse fixture)
+from abs_mj.can_bridge import dbc
+from abs_mj.can_bridge.dbc import Codec, crc8_j1850, load_db
+from abs_mj.can_bridge.testing import no_bus_left_open  # noqa: F401  (autouse fixture)
 
 EXPECTED = {
     "WHEEL_SPEEDS_FRONT": 0x0B0, "WHEEL_SPEEDS_REAR": 0x0B1, "VEHICLE_DYNAMICS": 0x0C0,

@@ -10,11 +10,11 @@ import can
 import numpy as np
 import pytest
 
-import scenarios
+from abs_mj import scenarios
 from abs_mj.control import DirectControl, Snapshot
 from abs_mj.sim import Simulation
-from can_bridge import FaultCode, dbc, open_buses, open_virtual_channels
-from can_bridge.testing import assert_path_safe, build_path, no_bus_left_open, run_can  # noqa: F401
+from abs_mj.can_bridge import FaultCode, dbc, open_buses, open_virtual_channels
+from abs_mj.can_bridge.testing import assert_path_safe, build_path, no_bus_left_open, run_can  # noqa: F401
 
 SPLIT = "split_mu_100_can"
 
@@ -51,7 +51,7 @@ def test_split_mu_stop_over_can_against_direct(capsys):
     direct = Simulation(sc).run()  # same scenario, DirectControl (the [can] section is not wired in yet)
     assert direct.error is None
     sim = Simulation(sc)
-    from controllers.estimator import ReferenceSpeedEstimator
+    from abs_mj.controllers.estimator import ReferenceSpeedEstimator
     sim.control = DirectControl(controllers=sim.controllers, coordinator=sim.coordinator,
                                 steps_per_sample=sim._ctrl_steps, reference=ReferenceSpeedEstimator())
     direct_est = sim.run()
@@ -137,7 +137,7 @@ def test_parallel_runs_do_not_cross_talk():
     snap = Snapshot(t_s=0.0, wheels=dbc.WHEEL_KEYS, wheel_speed_radps=(80.0,) * 4, nominal_radius_m=0.316,
                     accel_x_mps2=-5.0, accel_y_mps2=0.0, yaw_rate_radps=0.0, vehicle_speed_mps=25.3,
                     master_pressure_pa=50e5, wheel_pressure_pa=(40e5,) * 4, optimal_slip=(None,) * 4)
-    from can_bridge.bus import close_bus, open_bus
+    from abs_mj.can_bridge.bus import close_bus, open_bus
     monitor = None
     try:
         p1.reset()

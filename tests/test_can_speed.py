@@ -20,14 +20,14 @@ import can
 import numpy as np
 import pytest
 
-import scenarios
+from abs_mj import scenarios
 from abs_mj.sim import Simulation
-from can_bridge import dbc
-from can_bridge.bus import Frame
-from can_bridge.config import ControllerNodeSettings, HydraulicUnitSettings
-from can_bridge.dbc import Codec
-from can_bridge.nodes import HydraulicUnitNode, Port
-from can_bridge.testing import Bench, build_path, no_bus_left_open  # noqa: F401  (autouse fixture)
+from abs_mj.can_bridge import dbc
+from abs_mj.can_bridge.bus import Frame
+from abs_mj.can_bridge.config import ControllerNodeSettings, HydraulicUnitSettings
+from abs_mj.can_bridge.dbc import Codec
+from abs_mj.can_bridge.nodes import HydraulicUnitNode, Port
+from abs_mj.can_bridge.testing import Bench, build_path, no_bus_left_open  # noqa: F401  (autouse fixture)
 
 
 def _run(name: str, *, fast: bool, max_time_s: float, spec=None):

@@ -7,14 +7,14 @@ import dataclasses
 
 import pytest
 
-import controllers
-import scenarios
+from abs_mj import controllers
+from abs_mj import scenarios
 from abs_mj.brakes import TorqueDemand, ValveCommand, ValveMode
 from abs_mj.errors import ParameterError, ScenarioError
 from abs_mj.scenario import Scenario
 from abs_mj.sim import controller_preset, make_controllers
-from controllers.base import WheelMeasurement, register
-from controllers.rule_based import AbsCoordinator, RuleBasedParams
+from abs_mj.controllers.base import WheelMeasurement, register
+from abs_mj.controllers.rule_based import AbsCoordinator, RuleBasedParams
 
 BAR = 1e5
 

@@ -10,16 +10,16 @@ import math
 import numpy as np
 import pytest
 
-import controllers
-import scenarios
+from abs_mj import controllers
+from abs_mj import scenarios
 from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
 from abs_mj.errors import ParameterError
 from abs_mj.sim import Simulation
-from controllers.base import WheelMeasurement
-from controllers.estimator import (G_MPS2, ReferenceSpeedEstimator, ReferenceSpeedParams, RollingRadiusAdaptation,
+from abs_mj.controllers.base import WheelMeasurement
+from abs_mj.controllers.estimator import (G_MPS2, ReferenceSpeedEstimator, ReferenceSpeedParams, RollingRadiusAdaptation,
                                    estimate_reference)
-from controllers.rule_based import AbsCoordinator, Phase, RuleBasedAbs, RuleBasedParams
-from controllers.slip import (ConstantSlip, ConstantSlipParams, OracleParams, OracleSlip, PiSlip, PiSlipParams)
+from abs_mj.controllers.rule_based import AbsCoordinator, Phase, RuleBasedAbs, RuleBasedParams
+from abs_mj.controllers.slip import (ConstantSlip, ConstantSlipParams, OracleParams, OracleSlip, PiSlip, PiSlipParams)
 
 BAR = 1e5
 INC, HOLD, DEC = (ValveCommand(ValveMode.INCREASE), ValveCommand(ValveMode.HOLD),

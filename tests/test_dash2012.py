@@ -15,14 +15,14 @@ import random
 import numpy as np
 import pytest
 
-import controllers
+from abs_mj import controllers
 from abs_mj.brakes import TorqueDemand
 from abs_mj.errors import ParameterError
-from controllers.base import WheelMeasurement
-from controllers.dash2012 import (DashModel, SmcCore, SmcDash, SmcDashParams, adapt_theta, b_bounds, control_law,
+from abs_mj.controllers.base import WheelMeasurement
+from abs_mj.controllers.dash2012 import (DashModel, SmcCore, SmcDash, SmcDashParams, adapt_theta, b_bounds, control_law,
                                   gain_k, sat, sliding_surface_35, sliding_surface_36, slip_ratio)
-from scenarios.papers import format_rows
-from scenarios.papers import dash2012 as repro
+from abs_mj.scenarios.papers import format_rows
+from abs_mj.scenarios.papers import dash2012 as repro
 
 TABLE1 = SmcDashParams()  # Dash Table 1 values
 

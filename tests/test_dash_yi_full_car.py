@@ -10,8 +10,7 @@ import math
 
 import pytest
 
-import controllers
-
+from abs_mj import controllers
 CONTROLLERS = ("smc_dash", "yi_adaptive", "yi_ideal_peak_slip")
 HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")
 OTHERS = ("mu_jump_high_to_low", "mu_jump_low_to_high", "split_mu_100_abs")

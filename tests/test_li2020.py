@@ -10,13 +10,13 @@ import math
 import numpy as np
 import pytest
 
-import controllers
+from abs_mj import controllers
 from abs_mj.brakes import BrakeSystem, TorqueDemand, make_brakes
 from abs_mj.errors import ParameterError
 from abs_mj.tyre import Rational, peak, surface
-from controllers import li2020 as li
-from scenarios.papers import format_rows, load_all
-from scenarios.papers import li2020 as repro
+from abs_mj.controllers import li2020 as li
+from abs_mj.scenarios.papers import format_rows, load_all
+from abs_mj.scenarios.papers import li2020 as repro
 
 DT = 0.005
 

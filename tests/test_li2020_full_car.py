@@ -10,10 +10,10 @@ import math
 
 import pytest
 
-import controllers
-import scenarios
+from abs_mj import controllers
+from abs_mj import scenarios
 from abs_mj.sim import Simulation
-from controllers.li2020 import AFSMC_CENTRES, Afsmc, AfsmcParams, CosrAfsmcParams, MsmesAfsmcParams
+from abs_mj.controllers.li2020 import AFSMC_CENTRES, Afsmc, AfsmcParams, CosrAfsmcParams, MsmesAfsmcParams
 
 LI = ("msmes_afsmc", "esa_afsmc", "cosr_afsmc")
 HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")

@@ -14,15 +14,15 @@ import math
 import numpy as np
 import pytest
 
-import controllers
+from abs_mj import controllers
 from abs_mj.brakes import QuantisedTorqueActuator, TorqueDemand
 from abs_mj.errors import ParameterError
-from controllers.base import WheelMeasurement
-from controllers.mauer1995 import (CENTRES, CLASSES, RULES, DecisionLogic, FuzzyMauer, FuzzyMauerParams,
+from abs_mj.controllers.base import WheelMeasurement
+from abs_mj.controllers.mauer1995 import (CENTRES, CLASSES, RULES, DecisionLogic, FuzzyMauer, FuzzyMauerParams,
                                    FuzzyRuleBase, MauerPi, MauerPiParams, RoadState, SlipPredictor, centroid,
                                    membership, quantise_torque)
-from scenarios.papers import mauer1995 as repro
-from scenarios.papers import format_rows
+from abs_mj.scenarios.papers import mauer1995 as repro
+from abs_mj.scenarios.papers import format_rows
 
 # ---------------------------------------------------------------------------------------------
 # Membership classes (sec. IV, Fig. 6)

@@ -9,8 +9,7 @@ import math
 
 import pytest
 
-import scenarios
-
+from abs_mj import scenarios
 CONTROLLERS = ("fuzzy_mauer", "mauer_pi")
 HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")
 SCENARIOS = (*HOMOGENEOUS, "mu_jump_high_to_low", "mu_jump_low_to_high", "split_mu_100_abs")

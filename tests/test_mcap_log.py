@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-import controllers as registry
-import scenarios
+from abs_mj import controllers as registry
+from abs_mj import scenarios
 from abs_mj.control import DirectControl
 from abs_mj.mcap_log import (TOPICS, McapCanReader, McapCanWriter, McapLogger, read_run)
 from abs_mj.sim import Simulation

@@ -134,7 +134,7 @@ NAN, INF = float("nan"), float("inf")
 @pytest.fixture()
 def logger():
     """A McapLogger started on a full car (not run), writing to memory, and what it wrote."""
-    import scenarios
+    from abs_mj import scenarios
     from abs_mj.sim import Simulation
     sim = Simulation(scenarios.load("split_mu_100_abs").replace(can={"enabled": False}))
     buf = io.BytesIO()
@@ -156,7 +156,7 @@ def logger():
 
 
 def _measurement(wheel, **kw):
-    from controllers.base import WheelMeasurement
+    from abs_mj.controllers.base import WheelMeasurement
     base = dict(t_s=0.5, wheel=wheel, wheel_speed_radps=80.0, wheel_radius_m=0.3, reference_speed_mps=25.0,
                 longitudinal_accel_mps2=-3.0, master_pressure_pa=1.5e7)
     return WheelMeasurement(**{**base, **kw})

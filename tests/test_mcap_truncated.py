@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-import scenarios
+from abs_mj import scenarios
 from abs_mj import cli, replay
 from abs_mj.mcap_log import (CorruptLogError, LogFileError, McapCanReader, McapLogger, TruncatedLogError,
                              read_run)
@@ -89,7 +89,7 @@ def test_killed_run_leaves_a_readable_file(tmp_path):
     out = tmp_path / "killed.mcap"
     script = textwrap.dedent(f"""
         import os, signal
-        import scenarios
+        from abs_mj import scenarios
         from abs_mj.mcap_log import McapLogger
         from abs_mj.sim import Simulation
         class Killer:

@@ -58,7 +58,7 @@ def test_steering_follows_kinematics_at_low_speed():
 
 
 def test_quarter_car_mass_and_inertia_overrides():
-    import scenarios
+    from abs_mj import scenarios
     from abs_mj.errors import ScenarioError
     from abs_mj.sim import Simulation
     sc = scenarios.load("quarter_li_defined_road").replace(vehicle={"quarter_mass_kg": 350.0,

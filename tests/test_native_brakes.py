@@ -17,7 +17,7 @@ import pytest
 
 import abs_mj.brakes as brakes_mod
 import abs_mj.sim as sim_mod
-import scenarios
+from abs_mj import scenarios
 from abs_mj import native
 from abs_mj.brakes import (
     BrakeParams,
@@ -263,7 +263,7 @@ def test_full_car_runs_identical(monkeypatch, name, controller):
 def test_a_run_without_the_library_says_so_once(pretend_native_missing):
     """Issue 7: if the native part is missing, the run says so once (tyre forces and brakes alike)
     and goes on in Python, with the same result."""
-    import scenarios
+    from abs_mj import scenarios
     from abs_mj.sim import Simulation
 
     sc = scenarios.load("stop_100_dry_asphalt_abs").replace(sim={"max_time_s": 0.5})

@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 
 import abs_mj.sim as sim_mod
-import controllers
+from abs_mj import controllers
 from abs_mj.brakes import PressureDemand
 from abs_mj import native
 from abs_mj import road as road_mod

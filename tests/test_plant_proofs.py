@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-import scenarios
+from abs_mj import scenarios
 from abs_mj import tyre
 from abs_mj.sim import Simulation
 from tests.conftest import run_scenario

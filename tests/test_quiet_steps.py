@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pytest
 
-import scenarios
+from abs_mj import scenarios
 from abs_mj.native_plant import NativePlant, native_available
 from abs_mj.sim import Simulation
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-import scenarios
+from abs_mj import scenarios
 from abs_mj.sim import Simulation
 
 

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-import scenarios
+from abs_mj import scenarios
 from abs_mj import cli, replay
 from abs_mj.mcap_log import McapLogger, read_run
 from abs_mj.sim import Simulation
@@ -216,7 +216,7 @@ def test_can_run_replays_frame_for_frame(tmp_path, name, max_time):
     else:
         assert any("command frames equal byte for byte" in n for n in res.notes)
     # tamper with one logged wheel-speed frame: the decoded measurement no longer matches
-    from can_bridge import dbc
+    from abs_mj.can_bridge import dbc
     ws_id = dbc.Codec().frame_id(dbc.WHEEL_SPEEDS_FRONT)
     rows = log.messages["/can"]
     k = next(i for i, (_, f) in enumerate(rows) if f["arbitration_id"] == ws_id and f["t_s"] > 0.5)

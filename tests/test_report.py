@@ -8,7 +8,7 @@ import pytest
 
 pytest.importorskip("matplotlib", reason="abs-mj report needs matplotlib")
 
-import scenarios
+from abs_mj import scenarios
 from abs_mj import cli, report, scene
 from abs_mj.mcap_log import McapLogger, read_run
 from abs_mj.sim import Simulation

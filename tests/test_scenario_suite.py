@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import scenarios
+from abs_mj import scenarios
 from abs_mj import tyre
 from abs_mj.errors import ScenarioError
 from abs_mj.scenario import Scenario

@@ -19,13 +19,13 @@ import math
 import numpy as np
 import pytest
 
-import controllers
+from abs_mj import controllers
 from abs_mj import tyre
 from abs_mj.errors import ParameterError
-from controllers.base import WheelMeasurement
-from controllers.yi2002 import (YiAdaptive, YiAdaptiveParams, YiIdealPeakSlip, lemma4_conditions,
+from abs_mj.controllers.base import WheelMeasurement
+from abs_mj.controllers.yi2002 import (YiAdaptive, YiAdaptiveParams, YiIdealPeakSlip, lemma4_conditions,
                                 lemma4_project, paa_step, predict, pressure_law, regressor)
-from scenarios.papers import yi2002 as rep
+from abs_mj.scenarios.papers import yi2002 as rep
 
 TABLE_I = tyre.YI_TABLE_I_THETA
 ROAD = tyre.YiBurckhardt(c1=1.09429, c2=15.85996, c3=0.44261, c4=0.01)  # scenarios/files/yi2002_*.toml

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.papers import Row, reproduction
+from abs_mj.scenarios.papers import Row, reproduction
 
 LAMBDA_D = 0.2
 T_SLIDE_S = 0.5
@@ -88,7 +88,7 @@ def _ideal_stop_m(*, v0: float, mu: float, mass: float, c_aero: float) -> float:
 
 @functools.lru_cache(maxsize=None)
 def _run_cached(surface: int, overrides: tuple[tuple[str, Any], ...]) -> CaseResult:
-    import scenarios
+    from abs_mj import scenarios
     from abs_mj import tyre
     from abs_mj.sim import Simulation, build_parts
 
@@ -168,7 +168,7 @@ def run_case(surface: int, **overrides: Any) -> CaseResult:
 def b_ratio(params: Any = None) -> float:
     """b_hat / b for the controller's nominal b (= c3): (1 - delta^2)^(1/2) (Dash (41)-(43)); the
     adaptation settles at mu_p * b_hat / b when the plant's b equals the nominal one."""
-    from controllers.dash2012 import SmcDashParams, b_bounds
+    from abs_mj.controllers.dash2012 import SmcDashParams, b_bounds
     p = params or SmcDashParams()
     b_hat, _ = b_bounds(1.0, p.uncertainty)
     return b_hat

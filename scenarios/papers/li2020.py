@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-import scenarios
+from abs_mj import scenarios
 from abs_mj.sim import RunResult, Simulation
-from scenarios.papers import Row, reproduction
+from abs_mj.scenarios.papers import Row, reproduction
 
 #: Li 2020 Table 3 [m] (and sec. 4 text, Fig. 16-18).
 TABLE3: dict[str, dict[str, float]] = {

@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-import controllers
-import scenarios
+from abs_mj import controllers
+from abs_mj import scenarios
 from abs_mj.sim import RunResult, Simulation
-from scenarios.papers import Row, reproduction
+from abs_mj.scenarios.papers import Row, reproduction
 
 PAPER_FUZZY_STOP_M = 54.0  # Mauer sec. VI, Fig. 17
 PAPER_PI_STOP_M = 61.0  # Mauer sec. VI, Fig. 16

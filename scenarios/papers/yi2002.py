@@ -24,11 +24,11 @@ from typing import Any
 
 import numpy as np
 
-import scenarios
+from abs_mj import scenarios
 from abs_mj import tyre
 from abs_mj.sim import RunResult, Simulation
-from controllers.yi2002 import paa_step, predict
-from scenarios.papers import Row, reproduction
+from abs_mj.controllers.yi2002 import paa_step, predict
+from abs_mj.scenarios.papers import Row, reproduction
 
 KB_TRUE_NM_PER_PA = 9.0e-4
 """The scenarios' brake gain (Table I K_b = 0.9 read as N m/kPa; ``[brakes.front]``)."""
