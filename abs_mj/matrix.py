@@ -1,4 +1,4 @@
-"""The full-car controller x scenario table (issue 3): every registered controller on all four
+"""The full-car controller x scenario table: every registered controller on all four
 wheels of the full car, on straight-line, mu-jump and split-mu stops.
 
 ``abs-mj matrix`` prints it (Markdown); ``--out`` also writes the rows as CSV. Runs go through
@@ -65,7 +65,7 @@ NO_ABS = ("none", "fixed_pressure")
 
 def locked_on_homogeneous(rows: Sequence[dict[str, Any]], *, limit_s: float = 0.0) -> list[str]:
     """ABS controllers (not the NO_ABS baselines) that lock a wheel above 15 km/h (total time >
-    limit) on a homogeneous surface, or whose run there failed or did not stop: issue 3's criterion."""
+    limit) on a homogeneous surface, or whose run there failed or did not stop (the matrix's pass criterion)."""
     bad = set()
     for r in rows:
         if r["scenario"] not in HOMOGENEOUS or r["controller"] in NO_ABS:

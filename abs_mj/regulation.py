@@ -1,7 +1,7 @@
 """UN ECE R13-H Annex 6 (anti-lock braking) checks, computed by the regulation's own procedures.
 
 Sources: UN ECE R13-H Annex 6 and EU Reg. 2015/68 Annex XI App. 2 as summarised in
-../shared/REFERENCE.md ("Regulations and test procedures"). Where the summary marks a figure
+docs/reference.md ("Regulations and test procedures"). Where the summary marks a figure
 "(check)" the code says so too.
 
 The procedures, run on the full car (``models/car.xml``):

@@ -389,8 +389,9 @@ class TimeSwitch(_FrictionBase):
     """The whole road is ``before`` until ``t_switch_s``, then ``after`` (friction as a function of time).
 
     This is Li, Du, Li 2020's "changing road" for a quarter car, where the road has no x: wet cobble,
-    then their "defined road" (eq. 65). REFERENCE.md gives the switch at 4 s; the seed text itself says
-    "in the first 5 s ... then ... in the second 5 s", so pass the time explicitly.
+    then their "defined road" (eq. 65). Li switches after 4 s in the braking-distance runs (Fig. 18)
+    but after 5 s in the slip-search test (Fig. 15), so the time is always given explicitly
+    (docs/reference.md, "Published results to reproduce").
     ``zones`` draws the road as it is at t = 0 (all ``before``).
     """
 

@@ -258,10 +258,11 @@ class YiBurckhardt(FrictionModel):
 
 
 # --------------------------------------------------------------------------------------------
-# Surfaces (REFERENCE.md; dry asphalt and wet cobblestone confirmed by the seeds, others "check")
+# Surfaces (docs/reference.md, "Tyre-road friction": dry asphalt and wet cobblestone confirmed
+# by the seeds, the others marked "check")
 # --------------------------------------------------------------------------------------------
 
-#: Burckhardt surface table (Burckhardt 1993 via Kiencke & Nielsen; /work/shared/REFERENCE.md).
+#: Burckhardt surface table (Burckhardt 1993 via Kiencke & Nielsen; docs/reference.md).
 #: Peak slip / peak mu / mu(1): dry asphalt 0.17 / 1.17 / 0.76, wet asphalt 0.13 / 0.80 / 0.51,
 #: dry concrete 0.16 / 1.09 / 0.66, dry cobblestone 0.40 / 1.00 / 0.70, wet cobblestone
 #: 0.14 / 0.38 / 0.28 (Li 2020 Table 2; Li's text says the peak is at 0.18, but eq. (7) with

@@ -3,7 +3,7 @@
 The MuJoCo callback (``abs_mj.plant``) only measures the wheel (contact-patch velocity, spin,
 penetration) and applies what this module returns. Everything here is plain float maths so that the
 same equations can be integrated by an independent ODE solver (``tests/reference_quarter_car.py``)
-and ported to C (issue 7).
+and ported to C (``abs_mj/native/abs_native.c``).
 
 Model, per wheel and physics step:
 

@@ -11,8 +11,8 @@
   the spin joint's dry friction (dof_frictionloss), so a stopped wheel holds and a brake never
   drives a wheel backwards.
 
-  Numbers (mid-size D-segment sedan, e.g. VW Passat B8 / Toyota Camry class; REFERENCE.md
-  "Vehicle, brake and bus figures"):
+  Numbers (mid-size D-segment sedan, e.g. VW Passat B8 / Toyota Camry class; docs/reference.md
+  "Vehicle"):
     total mass 1500 kg = sprung 1350 kg + unsprung 2 x 40 kg (front) + 2 x 35 kg (rear)
     wheelbase L = 2.70 m, static axle split 58/42 front/rear (front-engined car):
       CG to front axle a = 0.42 L = 1.134 m, to rear axle b = 1.566 m
@@ -20,7 +20,7 @@
     track 1.55 m front and rear
     tyre 205/55 R16: unloaded radius 8 in + 0.55 x 205 mm = 0.316 m, vertical stiffness
       250 kN/m (typical passenger tyre 200-300 kN/m), in abs_mj.tyre_force.TyreParams
-    wheel + brake rotor spin inertia 1.0 kg m^2 (REFERENCE.md: 0.8-1.2)
+    wheel + brake rotor spin inertia 1.0 kg m^2 (docs/reference.md: 0.8-1.2)
     sprung inertia Ixx 500, Iyy 2300, Izz 2500 kg m^2 (Izz ~ m a b for a sedan)
     ride frequencies 1.25 Hz front, 1.45 Hz rear (comfort-tuned sedan): wheel rates
       k = (2 pi f)^2 m_corner = 25 kN/m front, 23 kN/m rear; damping ratio ~0.3

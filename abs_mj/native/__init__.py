@@ -1,4 +1,4 @@
-"""Loader of the native force path (issue 7): the shared library built from ``abs_native.c``
+"""Loader of the native force path: the shared library built from ``abs_native.c``
 (tyre/road/brake forces for ``abs_mj.native_plant`` and the brake hydraulics for
 ``abs_mj.brakes.BrakeSystem``).
 

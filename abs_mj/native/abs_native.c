@@ -1,4 +1,4 @@
-/* abs_native.c -- native per-step tyre, road, resistance and brake-force path of abs-mj (issue 7).
+/* abs_native.c -- native per-step tyre, road, resistance and brake-force path of abs-mj.
  *
  * A line-by-line port of abs_mj.plant.Plant._apply with abs_mj.tyre_force, abs_mj.tyre and
  * abs_mj.road. The Python code is the reference; this file keeps its operation order (same
@@ -6,7 +6,7 @@
  * two agree to the last bit on the same machine. Build with -O2 -ffp-contract=off and without
  * -ffast-math (see setup.py): a fused multiply-add or a reassociated sum changes the last bits.
  *
- * Design (issue 7, option (b)): the C code never reads mjModel/mjData through MuJoCo's struct
+ * Design: the C code never reads mjModel/mjData through MuJoCo's struct
  * layout. Python hands it raw pointers to the numpy views of the MjData arrays it reads
  * (xpos, xipos, xmat, cvel, subtree_com) and writes (xfrc_applied) plus MjModel.dof_frictionloss;
  * mj_makeData allocates those once and they never move while the MjData lives, and the

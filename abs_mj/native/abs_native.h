@@ -1,4 +1,4 @@
-/* abs_native.h -- shared layout of the native tyre/road/brake-force plant (issue 7).
+/* abs_native.h -- shared layout of the native tyre/road/brake-force plant.
  *
  * Every struct here is mirrored field by field by ctypes.Structure classes in
  * abs_mj/native/__init__.py; abs_layout() reports sizeof() of each so the loader refuses a
