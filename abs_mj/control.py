@@ -13,48 +13,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
-from abs_mj.controllers.base import BrakeCommand, Controller, Coordinator, WheelMeasurement
+from abs_mj.interfaces import (
+    BrakeCommand,
+    Controller,
+    ControlPath,
+    Coordinator,
+    Snapshot,
+    WheelMeasurement,
+)
 
-
-@dataclass(frozen=True)
-class Snapshot:
-    """Sensor-level truth at one instant (SI units). Per-wheel tuples are in the plant's wheel order."""
-
-    t_s: float
-    wheels: tuple[str, ...]
-    wheel_speed_radps: tuple[float, ...]
-    """True wheel angular speeds (what a wheel-speed sensor measures before quantisation)."""
-    nominal_radius_m: float
-    accel_x_mps2: float
-    """Longitudinal acceleration in the body's heading (accelerometer, gravity removed)."""
-    accel_y_mps2: float
-    yaw_rate_radps: float
-    vehicle_speed_mps: float
-    """True ground speed of the chassis (a controller gets it only where its paper assumes it)."""
-    master_pressure_pa: float
-    wheel_pressure_pa: tuple[float, ...]
-    optimal_slip: tuple[float | None, ...]
-    """Slip at the friction peak under each wheel, only for controllers with ``needs_truth``."""
+__all__ = ["ControlPath", "DirectControl", "Snapshot"]
 
 
-class ControlPath(Protocol):
-    """What the run loop steps. ``step`` is called on every physics step k with
-    ``k % call_every_steps == 0`` while braking (a path without the attribute: every step), and
-    returns the new commands or None (unchanged)."""
-
-    def reset(self) -> None: ...
-
-    def step(self, *, k: int, t_s: float, sense: Callable[[], Snapshot]) -> list[BrakeCommand] | None: ...
-
-    def internals(self) -> dict[str, float]:
-        """Controller internals to log (flat mapping of named numbers); may be empty."""
-        ...
-
-
-class DirectControl:
+class DirectControl(ControlPath):
     """Controllers stepped in-process on their own sample instants (k % round(period / dt) == 0).
 
     ``reference`` is an optional vehicle reference-speed estimator with ``reset()`` and

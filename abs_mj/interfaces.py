@@ -262,9 +262,10 @@ class ControlPath:
         raise NotImplementedError
 
     def next_call_step(self, k: int, t_s: float) -> int:
-        """The next physics step after step k (at t_s) on which ``step`` must run; k + 1 unless
-        the path can show that the steps between change nothing."""
-        return k + 1
+        """The next physics step after step k (at t_s) on which ``step`` must run: the next
+        multiple of ``call_every_steps`` unless the path can show that more steps change nothing."""
+        n = self.call_every_steps
+        return k + n - k % n
 
     def internals(self) -> dict[str, float]:
         """Controller internals to log (flat mapping of named numbers); may be empty."""

@@ -151,19 +151,10 @@ class Scenario:
         config["road"] = dict(data["road"])
         config["surfaces"] = dict(data.get("surfaces", {}))
         config["brakes"] = dict(data.get("brakes", {}))
-        config["can"] = dict(data.get("can", {}))  # validated by can_bridge (issue 4) in build_parts
-        scenario = cls(name=data["name"], description=data.get("description", ""),
-                       follows=data.get("follows", ""), tags=tuple(data.get("tags", ())),
-                       config=config, source=source)
-        # Build the physics parts once now so that every error surfaces at load time, with the file.
-        from abs_mj.sim import build_parts  # local import: sim depends on this module
-        try:
-            build_parts(scenario)
-        except ScenarioError:
-            raise
-        except ParameterError as exc:
-            raise ScenarioError(f"{source}: {exc}") from None
-        return scenario
+        config["can"] = dict(data.get("can", {}))  # checked by abs_mj.build with the CAN bridge
+        return cls(name=data["name"], description=data.get("description", ""),
+                   follows=data.get("follows", ""), tags=tuple(data.get("tags", ())),
+                   config=config, source=source)
 
     @classmethod
     def from_file(cls, path: str | Path) -> "Scenario":

@@ -11,138 +11,42 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
-from typing import Any, Protocol
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
 
-from abs_mj import can_bridge
-from abs_mj import controllers as controller_registry
-from abs_mj.controllers.estimator import ReferenceSpeedEstimator
 from abs_mj import brakes as brakes_mod
+from abs_mj import can_bridge
 from abs_mj import scene
-from abs_mj import road as road_mod
+from abs_mj import signals as signals_mod
 from abs_mj import tyre as tyre_mod
-from abs_mj.control import ControlPath, DirectControl, Snapshot
+from abs_mj.build import (
+    Parts,
+    build_parts,
+    calibrated_radius_m,
+    controller_preset,
+    inertial_overrides,
+    make_controllers,
+)
+from abs_mj.control import DirectControl
+from abs_mj.controllers.estimator import ReferenceSpeedEstimator
 from abs_mj.driver import LaneKeepingDriver, LaneKeepParams
-from abs_mj.errors import ParameterError, ScenarioError, SimulationError
+from abs_mj.errors import ScenarioError, SimulationError
+from abs_mj.interfaces import ControlPath, RunObserver, Snapshot
 from abs_mj.metrics import compute_metrics
 from abs_mj.native_plant import NativePlant
-from abs_mj.plant import WHEEL_KEYS, Plant, assert_finite, model_path
+from abs_mj.plant import Plant, assert_finite
 from abs_mj.scenario import Scenario
-from abs_mj.tyre_force import AeroParams, TyreParams
+
+__all__ = ["Parts", "RunObserver", "RunResult", "Simulation", "build_parts", "controller_preset",
+           "make_controllers", "run"]
 
 KMH = 1.0 / 3.6
 ROLLOVER_RAD = math.radians(45.0)
 """Roll or pitch beyond which a run stops as a rollover (the tyre model needs wheels upright)."""
-
-
-@dataclass(frozen=True)
-class Parts:
-    """The physics objects a scenario describes (built and validated once)."""
-
-    model_file: str
-    road: road_mod.Road
-    surfaces: tuple[tyre_mod.FrictionModel, ...]
-    tyre: TyreParams
-    aero: AeroParams
-    brake_params: brakes_mod.BrakeParams
-    can: can_bridge.CanConfig
-
-
-def _surface_model(name: str, custom: Mapping[str, Any], *, speed_term: bool, load_term: bool,
-                   where: str) -> tyre_mod.FrictionModel:
-    if name in custom:
-        spec = custom[name]
-        if not isinstance(spec, Mapping):
-            raise ScenarioError(f"{where}.surfaces.{name}: expected a table like "
-                                f"{{model = \"rational\", mu_peak = 0.6, slip_peak = 0.4}}")
-        try:
-            model = tyre_mod.model_from_config(spec)
-        except ParameterError as exc:
-            raise ScenarioError(f"{where}.surfaces.{name}: {exc}") from None
-    else:
-        try:
-            model = tyre_mod.surface(name)
-        except ParameterError as exc:
-            raise ScenarioError(f"{where}: road surface {name!r}: {exc}; or define it under [surfaces.{name}]"
-                                ) from None
-    if isinstance(model, tyre_mod.Burckhardt) and (not speed_term or not load_term):
-        model = dataclasses.replace(model, c4=model.c4 if speed_term else 0.0,
-                                    c5=model.c5 if load_term else 0.0)
-    elif isinstance(model, tyre_mod.YiBurckhardt) and not speed_term:
-        model = dataclasses.replace(model, c4=0.0)
-    return model
-
-
-def build_parts(scenario: Scenario) -> Parts:
-    """Validate and build the road, surfaces, tyre, aero and brake parameters of a scenario."""
-    src = scenario.source
-    cfg = scenario.config
-    road = road_mod.make_road(cfg["road"], where=f"{src}: road")
-    sim = cfg["sim"]
-    surfaces = tuple(_surface_model(n, cfg["surfaces"], speed_term=sim["friction_speed_term"],
-                                    load_term=sim["friction_load_term"], where=src)
-                     for n in road.friction.surfaces)
-    for extra in cfg["surfaces"]:
-        if extra not in road.friction.surfaces:
-            raise ScenarioError(f"{src}: surfaces.{extra}: defined but not used by road.friction "
-                                f"(uses {list(road.friction.surfaces)})")
-    vehicle = cfg["vehicle"]
-    brake_params = brakes_mod.make_brakes(cfg["brakes"], where=src)
-    try:
-        preset = controller_preset(cfg)
-    except ParameterError as exc:
-        raise ScenarioError(f"{src}: {exc}") from None
-    controller_registry.make(cfg["controller"]["name"], params=cfg["controller"]["params"], preset=preset,
-                             where=f"{src}: controller")
-    return Parts(model_file=str(model_path(vehicle["model"])), road=road, surfaces=surfaces,
-                 tyre=TyreParams(**cfg["tyre"]), aero=AeroParams(**cfg["aero"]), brake_params=brake_params,
-                 can=can_bridge.validate(cfg["can"], where=f"{src}: can"))
-
-
-def calibrated_radius_m(*, model: mujoco.MjModel, tyre: TyreParams, n_wheels: int) -> float:
-    """The wheel radius an ABS unit is calibrated with [m]: the static loaded radius of an evenly
-    loaded wheel, R0 - m g / (n k_t) (production units learn the rolling radius; telling them the
-    unloaded radius would bias every slip by ~5 %)."""
-    mass = float(sum(model.body_mass))
-    return tyre.unloaded_radius_m - mass * 9.81 / (n_wheels * tyre.vertical_stiffness_n_per_m)
-
-
-def _inertial_overrides(vehicle: Mapping[str, Any], *, where: str
-                        ) -> tuple[dict[str, float], dict[str, tuple[float, float, float]]]:
-    """Body mass / inertia overrides a scenario asks for (quarter_rigid: m and J of a paper)."""
-    masses: dict[str, float] = {}
-    inertias: dict[str, tuple[float, float, float]] = {}
-    m, j = vehicle["quarter_mass_kg"], vehicle["wheel_inertia_kgm2"]
-    if (m or j) and vehicle["model"] != "quarter_rigid":
-        raise ScenarioError(f"{where}: vehicle.quarter_mass_kg / wheel_inertia_kgm2 apply to "
-                            f"model 'quarter_rigid' only, not {vehicle['model']!r}")
-    if m:
-        if m <= 1.0:
-            raise ScenarioError(f"{where}: vehicle.quarter_mass_kg: must exceed the wheel's 1 kg, got {m}")
-        masses["chassis"] = m - 1.0  # quarter_car_rigid.xml: the wheel body carries 1 kg of m
-    if j:
-        inertias["wheel_fl"] = (0.5 * j, j, 0.5 * j)
-    return masses, inertias
-
-
-class RunObserver(Protocol):
-    """Taps a run without steering it (e.g. the MCAP logger). Called in sim time order."""
-
-    def start(self, sim: "Simulation") -> None: ...
-
-    def sample(self, sim: "Simulation", recorder: "_Recorder", i: int) -> None:
-        """Row i of the recorder's arrays was just written (every sim.log_period_s)."""
-        ...
-
-    def event(self, sim: "Simulation", t_s: float, name: str, detail: str) -> None: ...
-
-    def finish(self, sim: "Simulation", result: "RunResult") -> None:
-        """Always called, also when the run failed (result.error set)."""
-        ...
 
 
 @dataclass
@@ -171,27 +75,6 @@ class RunResult:
 _settle_cache: dict[tuple, np.ndarray] = {}
 
 
-def controller_preset(cfg: Mapping[str, Any]) -> str:
-    """The controller preset a scenario config runs with (``auto`` resolved by the vehicle model)."""
-    return controller_registry.resolve_preset(cfg["controller"]["preset"], vehicle_model=cfg["vehicle"]["model"])
-
-
-def make_controllers(cfg: Mapping[str, Any], *, n_wheels: int,
-                     torque_gain_nm_per_pa: Sequence[float] | None = None) -> tuple[list[Any], Any]:
-    """The scenario's per-wheel controllers and its vehicle-level coordinator (or None), with the
-    preset and params of ``cfg["controller"]``. ``torque_gain_nm_per_pa``: the brake calibration
-    per wheel (BrakeSystem.torque_gain_nm_per_pa); None takes it from ``cfg["brakes"]``."""
-    ctrl = cfg["controller"]
-    preset = controller_preset(cfg)
-    if torque_gain_nm_per_pa is None:
-        torque_gain_nm_per_pa = brakes_mod.wheel_torque_gains(brakes_mod.make_brakes(cfg["brakes"], where="brakes"),
-                                                              n_wheels=n_wheels)
-    cs = [controller_registry.make(ctrl["name"], params=ctrl["params"], preset=preset) for _ in range(n_wheels)]
-    coord = controller_registry.make_coordinator(ctrl["name"], params=ctrl["params"], preset=preset,
-                                                 torque_gain_nm_per_pa=torque_gain_nm_per_pa)
-    return cs, coord
-
-
 class Simulation:
     """One run of one scenario. ``run()`` may be called once."""
 
@@ -205,7 +88,7 @@ class Simulation:
         mu_low = min(tyre_mod.peak(s)[1] for s in parts.surfaces)
         # draw the road (visual only: physics unchanged) as far as the car can get
         x_max = min(2000.0, 1.2 * v0 * v0 / (2.0 * 9.81 * max(mu_low, 0.02)) + 30.0)
-        masses, inertias = _inertial_overrides(cfg["vehicle"], where=scenario.source)
+        masses, inertias = inertial_overrides(cfg["vehicle"], where=scenario.source)
         # +-15 m across: a car that yaws and drifts on split mu stays on the drawn road
         self.model = scene.build_model(model_file=parts.model_file, road=parts.road, x_min_m=-10.0,
                                        x_max_m=x_max, y_min_m=-15.0, y_max_m=15.0,
@@ -319,9 +202,7 @@ class Simulation:
         try:
             return self._run()
         finally:
-            close = getattr(self.control, "close", None)
-            if close is not None:
-                close()
+            self.control.close()
 
     def _run(self) -> RunResult:
         wall0 = time.perf_counter()
@@ -371,13 +252,12 @@ class Simulation:
             constraint_work = 0.0
             damping = m.dof_damping
             spin_dofs = [w.spin_dof for w in plant.wheels]
-            n_ctl = max(1, int(getattr(self.control, "call_every_steps", 1)))
+            control = self.control
+            n_ctl = max(1, int(control.call_every_steps))
             # Quiet steps (nothing but brakes and plant act) run in one C call when both are native;
             # energy accounting integrates every step in Python, so it keeps the Python loop.
             quiet = (not accounting and getattr(brakes, "is_native", False)
                      and callable(getattr(plant, "quiet_steps", None)))
-            # a control path called every step may say which steps it can do without (CanControlPath)
-            next_call = getattr(self.control, "next_call_step", None) if n_ctl == 1 else None
             k = 0
             try:
                 while k <= max_steps:
@@ -424,7 +304,7 @@ class Simulation:
                             self._event(events, rec.last_time_s, "standstill", "")
                     if quiet and braking:
                         # steps k+1 .. nxt-1 have no log, control, driver or stop instant
-                        nxt_ctl = next_call(k, t) if next_call is not None else k + n_ctl - k % n_ctl
+                        nxt_ctl = control.next_call_step(k, t)
                         nxt = min(k + n_log - k % n_log, nxt_ctl, max_steps + 1)
                         if lane is not None:
                             nxt = min(nxt, k + n_drv - k % n_drv)
@@ -565,12 +445,9 @@ def _yaw(q) -> float:
 class _Recorder:
     """Preallocated signal arrays, filled once per log period."""
 
-    SCALARS = ("t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "speed_mps", "yaw_rad", "pitch_rad",
-               "roll_rad", "yaw_rate_radps", "ax_mps2", "accel_x_sensor_mps2", "steering_wheel_deg")
-    WHEEL = ("omega_radps", "wheel_speed_mps", "radius_m", "wheel_slip", "slip_x", "slip_y", "fx_n", "fy_n",
-             "fz_n", "mu_used", "pressure_pa", "torque_nm", "surface")
-
-    _FROM_PLANT = ("omega_radps", "wheel_speed_mps", "radius_m", "slip_x", "slip_y", "fx_n", "fy_n", "fz_n")
+    SCALARS = signals_mod.names(signals_mod.VEHICLE_SIGNALS)
+    WHEEL = signals_mod.names(signals_mod.WHEEL_SIGNALS)
+    _FROM_PLANT = signals_mod.FROM_PLANT
 
     def __init__(self, *, n_wheels: int, capacity: int, plant: Any = None) -> None:
         self.n = 0

@@ -37,13 +37,19 @@ from typing import Any
 import can
 import numpy as np
 
-from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
 from abs_mj.can_bridge import dbc
 from abs_mj.can_bridge.bus import Frame
 from abs_mj.can_bridge.config import ControllerNodeSettings, HydraulicUnitSettings, SensorFault, SensorSettings
 from abs_mj.can_bridge.dbc import Codec, FaultCode
 from abs_mj.can_bridge.faults import FaultInjector
-from abs_mj.controllers.base import BrakeCommand, WheelMeasurement
+from abs_mj.interfaces import (
+    BrakeCommand,
+    PressureDemand,
+    TorqueDemand,
+    ValveCommand,
+    ValveMode,
+    WheelMeasurement,
+)
 
 KMH = 1.0 / 3.6
 BAR_PA = 1.0e5

@@ -1,5 +1,5 @@
 """The CAN control path: the plant's sensors, the controllers and the hydraulic unit talk only
-through frames on a python-can bus. Implements :class:`abs_mj.control.ControlPath`.
+through frames on a python-can bus. Implements :class:`abs_mj.interfaces.ControlPath`.
 
 Lockstep (the default virtual bus). ``step(k=..., t_s=..., sense=...)`` is called every physics
 step while braking and does, in this order:
@@ -41,15 +41,14 @@ from typing import Any
 import can
 import numpy as np
 
-from abs_mj.control import Snapshot
-from abs_mj.errors import ScenarioError
 from abs_mj.can_bridge import dbc
 from abs_mj.can_bridge.bus import close_bus, open_bus, resolve_config
 from abs_mj.can_bridge.config import CanConfig
 from abs_mj.can_bridge.dbc import Codec
 from abs_mj.can_bridge.faults import FaultInjector
 from abs_mj.can_bridge.nodes import ControllerNode, HydraulicUnitNode, Port, SensorNode
-from abs_mj.controllers.base import BrakeCommand, WheelMeasurement
+from abs_mj.errors import ScenarioError
+from abs_mj.interfaces import BrakeCommand, ControlPath, RunObserver, Snapshot, WheelMeasurement
 
 FrameListener = Callable[[float, int, bytes, str], None]
 
@@ -102,7 +101,7 @@ class _Wire:
         return len(self._heap)
 
 
-class CanControlPath:
+class CanControlPath(ControlPath, RunObserver):
     """Controllers behind the CAN bus (see the module docstring). Build with
     :func:`make_control_path`.
 
@@ -433,6 +432,12 @@ class CanControlPath:
         ts = self.sensor.sample_time(dbc.wheel_speed_message(wheel), src_counter)
         if ts is not None and ts <= t_s + 1e-12:
             self._latency[wheel].append(t_s - ts)
+
+    def event_lists(self) -> list[list[Any]]:
+        lists = [n.events for n in self.nodes]
+        if self.hu is not None:
+            lists.append(self.hu.events)
+        return lists
 
     def internals(self) -> dict[str, float]:
         out: dict[str, float] = {"reference_speed_mps": self.reference_speed_mps}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from abs_mj.scenarios import SUITE
+from abs_mj.scenarios.registry import SUITE
 
 BURCKHARDT_SURFACES = ("dry_asphalt", "wet_asphalt", "dry_concrete", "dry_cobblestone",
                        "wet_cobblestone", "snow", "ice")

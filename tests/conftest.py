@@ -31,6 +31,16 @@ def run_scenario(**sections: Any) -> RunResult:
     return result
 
 
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--runslow", action="store_true", default=False,
+                     help="also run the tests marked slow (the same as -m '')")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    if config.getoption("--runslow"):
+        config.option.markexpr = ""  # lifts the default -m 'not slow' of pyproject's addopts
+
+
 @pytest.fixture
 def scenario_factory():
     return make_scenario

@@ -12,7 +12,7 @@ from abs_mj import can_bridge
 from abs_mj import scenarios
 from abs_mj.errors import ScenarioError
 from abs_mj.can_bridge import CanConfig, validate
-from abs_mj.can_bridge.testing import build_path, no_bus_left_open  # noqa: F401  (autouse fixture)
+from abs_mj.can_testing import build_path, no_bus_left_open  # noqa: F401  (autouse fixture)
 
 
 def test_defaults():

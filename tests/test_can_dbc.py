@@ -3,6 +3,8 @@ identifiers are 11-bit, and the receiver's check (length, checksum) never raises
 
 from __future__ import annotations
 
+import zlib
+
 import math
 
 import numpy as np
@@ -10,7 +12,7 @@ import pytest
 
 from abs_mj.can_bridge import dbc
 from abs_mj.can_bridge.dbc import Codec, crc8_j1850, load_db
-from abs_mj.can_bridge.testing import no_bus_left_open  # noqa: F401  (autouse fixture)
+from abs_mj.can_testing import no_bus_left_open  # noqa: F401  (autouse fixture)
 
 EXPECTED = {
     "WHEEL_SPEEDS_FRONT": 0x0B0, "WHEEL_SPEEDS_REAR": 0x0B1, "VEHICLE_DYNAMICS": 0x0C0,
@@ -57,7 +59,7 @@ def test_round_trip_over_range(name):
     db = load_db()
     codec = Codec(db)
     msg = db.get_message_by_name(name)
-    rng = np.random.default_rng(abs(hash(name)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(name.encode()))  # the same seed in every process
     payload = [s for s in msg.signals if s.name not in ("COUNTER", "CHECKSUM")]
     grids = {s.name: _grid(s, 60, rng) for s in payload}
     n = max(len(g) for g in grids.values())

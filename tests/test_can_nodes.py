@@ -17,7 +17,7 @@ from abs_mj.can_bridge import dbc
 from abs_mj.can_bridge.config import ControllerNodeSettings, HydraulicUnitSettings
 from abs_mj.can_bridge.dbc import Codec, FaultCode
 from abs_mj.can_bridge.nodes import ControllerNode, HydraulicUnitNode, Port, is_release
-from abs_mj.can_bridge.testing import Bench, assert_never_released_for_missing_data, no_bus_left_open  # noqa: F401
+from abs_mj.can_testing import Bench, assert_never_released_for_missing_data, no_bus_left_open  # noqa: F401
 
 DT = 0.0005          # bench clock step [s]
 WS_PERIOD = 0.01     # wheel-speed frames
@@ -350,7 +350,7 @@ def test_hydraulic_unit_holds_then_falls_back(scope):
 
 def test_hydraulic_unit_forces_none_after_coordinator():
     """A coordinator (rear select-low) never puts an ABS command back on a wheel that fell back."""
-    import controllers.rule_based as rb
+    import abs_mj.controllers.rule_based as rb
 
     coord = rb.AbsCoordinator(rb.RuleBasedParams())
     with Bench() as bench:

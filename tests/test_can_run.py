@@ -14,7 +14,7 @@ from abs_mj import scenarios
 from abs_mj.control import DirectControl, Snapshot
 from abs_mj.sim import Simulation
 from abs_mj.can_bridge import FaultCode, dbc, open_buses, open_virtual_channels
-from abs_mj.can_bridge.testing import assert_path_safe, build_path, no_bus_left_open, run_can  # noqa: F401
+from abs_mj.can_testing import assert_path_safe, build_path, no_bus_left_open, run_can  # noqa: F401
 
 SPLIT = "split_mu_100_can"
 

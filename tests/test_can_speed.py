@@ -27,7 +27,7 @@ from abs_mj.can_bridge.bus import Frame
 from abs_mj.can_bridge.config import ControllerNodeSettings, HydraulicUnitSettings
 from abs_mj.can_bridge.dbc import Codec
 from abs_mj.can_bridge.nodes import HydraulicUnitNode, Port
-from abs_mj.can_bridge.testing import Bench, build_path, no_bus_left_open  # noqa: F401  (autouse fixture)
+from abs_mj.can_testing import Bench, build_path, no_bus_left_open  # noqa: F401  (autouse fixture)
 
 
 def _run(name: str, *, fast: bool, max_time_s: float, spec=None):
@@ -108,7 +108,7 @@ def _hu(bench: Bench, *, scope: str, coordinator, fast: bool) -> HydraulicUnitNo
 
 def _drive_hu(*, scope: str, with_coordinator: bool, fast: bool, seed: int):
     """The unit alone on random command streams with gaps (stale, timed out, fallback frames)."""
-    import controllers.rule_based as rb
+    import abs_mj.controllers.rule_based as rb
 
     rng = np.random.default_rng(seed)
     dt = 0.0005

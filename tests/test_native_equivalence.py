@@ -28,8 +28,6 @@ import numpy as np
 import pytest
 
 import abs_mj.sim as sim_mod
-from abs_mj import controllers
-from abs_mj.brakes import PressureDemand
 from abs_mj import native
 from abs_mj import road as road_mod
 from abs_mj import tyre as tyre_mod
@@ -58,30 +56,7 @@ MODELS = {
 }
 
 FIXED = {"name": "fixed_pressure", "params": {"pressure_bar": 40.0}}
-# Closed loop: the project's rule-based ABS where it is registered, else the small slip-threshold
-# controller below (feedback makes any difference between the two paths grow, not fade).
-RULE_BASED = {"name": "rule_based"} if "rule_based" in controllers.REGISTRY else {"name": "none", "_feedback": True}
-
-
-class _SlipThreshold:
-    """Dump pressure above 20 % slip, follow the pedal again below 8 % (a crude ABS for the test)."""
-
-    period_s = 0.005
-
-    def __init__(self) -> None:
-        self.dump = False
-
-    def reset(self) -> None:
-        self.dump = False
-
-    def step(self, m):
-        v = m.reference_speed_mps
-        slip = (v - m.wheel_speed_radps * m.wheel_radius_m) / v if v > 1.0 else 0.0
-        if slip > 0.20:
-            self.dump = True
-        elif slip < 0.08:
-            self.dump = False
-        return PressureDemand(0.0) if self.dump else None
+RULE_BASED = {"name": "rule_based"}  # closed loop: feedback makes any difference between the paths grow
 
 # name: (scenario mapping, friction models used)
 SHORT = {"max_time_s": 1.2, "settle_s": 0.3}
@@ -149,10 +124,8 @@ CASES: dict[str, dict] = {
 }
 
 
-def _scenario(name: str) -> tuple[Scenario, bool]:
+def _scenario(name: str) -> Scenario:
     spec = dict(CASES[name])
-    feedback = bool(spec["controller"].get("_feedback"))
-    spec["controller"] = {k: v for k, v in spec["controller"].items() if k != "_feedback"}
     used = set()
 
     def names(f):
@@ -164,17 +137,16 @@ def _scenario(name: str) -> tuple[Scenario, bool]:
 
     names(spec["road"]["friction"])
     spec["surfaces"] = {k: MODELS[k] for k in sorted(used)}
-    return Scenario.from_mapping({"name": name, **spec}, source=f"test_native_equivalence:{name}"), feedback
+    return Scenario.from_mapping({"name": name, **spec}, source=f"test_native_equivalence:{name}")
 
 
-def _run(monkeypatch, scenario: Scenario, cls: type, feedback: bool = False) -> tuple[sim_mod.RunResult, object]:
+def _run(monkeypatch, scenario: Scenario, cls: type) -> tuple[sim_mod.RunResult, object]:
     with monkeypatch.context() as mp:
         mp.setattr(sim_mod, "Plant", cls)
         if hasattr(sim_mod, "NativePlant"):  # a config switch in sim.py picks one of the two names
             mp.setattr(sim_mod, "NativePlant", cls)
         mp.setattr(sim_mod, "_settle_cache", {}, raising=False)  # each run settles itself (compared too)
-        kwargs = {"controller_factory": lambda key: _SlipThreshold()} if feedback else {}
-        s = sim_mod.Simulation(scenario, **kwargs)
+        s = sim_mod.Simulation(scenario)
         result = s.run()
     return result, s.plant
 
@@ -194,11 +166,11 @@ def _close(a: float, b: float, rtol: float) -> bool:
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_run_matches_python(monkeypatch, name):
-    scenario, feedback = _scenario(name)
+    scenario = _scenario(name)
     t0 = time.perf_counter()
-    ref, p_ref = _run(monkeypatch, scenario, Plant, feedback)
+    ref, p_ref = _run(monkeypatch, scenario, Plant)
     t1 = time.perf_counter()
-    nat, p_nat = _run(monkeypatch, scenario, NativePlant, feedback)
+    nat, p_nat = _run(monkeypatch, scenario, NativePlant)
     t2 = time.perf_counter()
     assert type(p_ref) is Plant
     assert is_native(p_nat), "NativePlant fell back to Python"
@@ -259,7 +231,7 @@ def test_cases_cover_every_model_and_road_type():
         walk(c["road"].get("height", {"type": "flat"}))
     kinds = set()
     for c in CASES:
-        for model in _scenario(c)[0].config["surfaces"].values():
+        for model in _scenario(c).config["surfaces"].values():
             kinds.add(model["model"] + ("_c4c5" if "c5" in model else ""))
     assert frictions == set(road_mod._FRICTION_TYPES)
     assert heights == set(road_mod._HEIGHT_TYPES)
@@ -401,7 +373,7 @@ def test_body_velocity_is_mj_object_velocity():
 
 def test_per_step_outputs_are_shared_arrays_without_allocation(monkeypatch):
     """The outputs are numpy arrays updated in place by C: one object for the whole run."""
-    scenario, _ = _scenario("quarter_rigid_uniform_rational_stop")
+    scenario = _scenario("quarter_rigid_uniform_rational_stop")
     with monkeypatch.context() as mp:
         mp.setattr(sim_mod, "Plant", NativePlant)
         s = sim_mod.Simulation(scenario)

@@ -1,4 +1,4 @@
-"""Helpers for the CAN tests (tests/test_can_*.py): a frame bench for nodes on their own, a run
+"""Helpers for CAN tests (abs-mj's and users'): a frame bench for nodes on their own, a run
 helper that puts the CAN path into a :class:`abs_mj.sim.Simulation`, and the open-bus check.
 
 Imported by tests only (it imports pytest).
@@ -38,7 +38,7 @@ def scenario_wheels(scenario: Any) -> tuple[str, ...]:
 def build_path(scenario: Any, spec: Mapping[str, Any] | None = None, *, log_file: str | None = None,
                frame_listeners: Sequence[Any] = (), seed: int | None = None) -> CanControlPath:
     """The CAN path for a scenario, with its controllers built from the registry."""
-    from abs_mj.sim import controller_preset, make_controllers
+    from abs_mj.build import controller_preset, make_controllers
     from abs_mj.tyre_force import TyreParams
 
     cfg = validate(scenario.config.get("can", {}) if spec is None else spec, where=f"{scenario.source}: can")
