@@ -1,4 +1,9 @@
-"""The ``abs-mj`` command line."""
+"""The ``abs-mj`` command line.
+
+Exit codes: 0 done (and passed, for checks), 1 done but the run failed or a check did not pass,
+2 bad input (the message names the file, the field and the allowed values), 70 an internal
+error (a bug: ``--debug`` shows its traceback), 130 interrupted.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +15,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from abs_mj import __version__
 from abs_mj.errors import AbsMjError
 
 
@@ -66,12 +72,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from abs_mj import scenarios
     from abs_mj.replay import build_simulation
     scenario = scenarios.load(args.scenario)
-    if args.controller:
-        scenario = scenario.replace(controller={"name": args.controller, "params": {}})
+    if args.controller is not None:
+        scenario = _with_controller(scenario, args.controller)
     observers = []
     logger = None
     if not args.no_mcap:
-        from abs_mj.mcap_log import McapLogger
+        from abs_mj.log import McapLogger
         path = Path(args.mcap) if args.mcap else default_mcap_path(scenario, controller_override=args.controller)
         logger = McapLogger(path, every=args.mcap_every, argv=sys.argv)
         observers.append(logger)
@@ -92,8 +98,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         m = result.metrics
         print(f"scenario            {scenario.name}  ({scenario.source})")
         print(f"controller          {scenario.config['controller']['name']}")
-        print(f"stopping distance   {m['stopping_distance_m']:.2f} m in {m['stopping_time_s']:.2f} s"
-              f" from {m.get('initial_speed_mps', float('nan')) * 3.6:.1f} km/h")
+        v0_kmh = m.get("initial_speed_mps", float("nan")) * 3.6
+        if math.isfinite(m["stopping_distance_m"]):
+            print(f"stopping distance   {m['stopping_distance_m']:.2f} m in {m['stopping_time_s']:.2f} s"
+                  f" from {v0_kmh:.1f} km/h")
+        else:
+            print(f"stopping distance   did not stop: {m.get('travel_m', float('nan')):.2f} m travelled "
+                  f"in {m['sim_time_s']:.2f} s from {v0_kmh:.1f} km/h")
         print(f"MFDD                {m['mfdd_mps2']:.2f} m/s^2")
         print(f"max yaw rate        {m['max_abs_yaw_rate_dps']:.2f} deg/s")
         print(f"max lateral offset  {m['max_lateral_offset_m']:.3f} m")
@@ -111,9 +122,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _with_controller(scenario: Any, name: str) -> Any:
+    """The scenario with another controller (its parameters: the registered defaults)."""
+    from abs_mj import build
+    from abs_mj.errors import ScenarioError
+
+    if not name.strip():
+        raise ScenarioError("--controller: empty name; `abs-mj list` shows the registered ones")
+    return build.validate(scenario.replace(controller={"name": name, "params": {}}))
+
+
 def _cmd_replay(args: argparse.Namespace) -> int:
     from abs_mj import replay
-    from abs_mj.mcap_log import read_run
+    from abs_mj.log import read_run
     log = read_run(args.log, allow_truncated=args.allow_truncated)
     if log.problem:
         print(f"abs-mj: warning: {log.path}: {log.problem}", file=sys.stderr)
@@ -138,7 +159,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def _cmd_report(args: argparse.Namespace) -> int:
     from abs_mj import report
-    from abs_mj.mcap_log import read_run
+    from abs_mj.log import read_run
     log = read_run(args.log, allow_truncated=args.allow_truncated)
     out = Path(args.out) if args.out else Path(args.log).with_suffix("").with_name(Path(args.log).stem + "-report")
     rep = report.write_report(log, out, video=args.video, fps=args.fps)
@@ -153,7 +174,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _cmd_info(args: argparse.Namespace) -> int:
     from abs_mj import replay
-    from abs_mj.mcap_log import read_run
+    from abs_mj.log import read_run
     log = read_run(args.log, allow_truncated=True)
     print(replay.describe(log))
     return 0 if log.complete else 1
@@ -207,7 +228,13 @@ def _cmd_baseline(args: argparse.Namespace) -> int:
 
 
 def _cmd_matrix(args: argparse.Namespace) -> int:
-    from abs_mj import matrix, sweep
+    from abs_mj import controllers, matrix, sweep
+    from abs_mj.errors import ScenarioError
+
+    for name in args.controller or ():
+        if name not in controllers.REGISTRY:
+            raise ScenarioError(f"--controller: unknown controller {name!r}; allowed: "
+                                f"{sorted(controllers.REGISTRY)}")
     rows = matrix.run_matrix(workers=args.workers, controllers=args.controller)
     if args.out:
         print(f"table: {sweep.write_table(rows, args.out)}", file=sys.stderr)
@@ -233,6 +260,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="abs-mj", description="Headless multibody ABS testbed on MuJoCo.")
+    parser.add_argument("--version", action="version", version=f"abs-mj {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the Python traceback of an unexpected error")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="run one scenario and print its result (logged to an MCAP file)")
     p.add_argument("scenario", help="registered scenario name (abs-mj list) or path to a .toml file")
@@ -319,13 +349,32 @@ def main(argv: list[str] | None = None) -> int:
         args.rest = extra
     try:
         return args.fn(args)
-    except AbsMjError as exc:
-        print(f"abs-mj: error: {exc}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        print("abs-mj: interrupted", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # e.g. abs-mj list | head
         import os
+
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    except AbsMjError as exc:
+        if args.debug:
+            raise
+        print(f"abs-mj: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a path that is a folder, not readable, on a full disk ...
+        if args.debug:
+            raise
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"abs-mj: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:
+        if args.debug:
+            raise
+        print(f"abs-mj: internal error: {type(exc).__name__}: {exc}\n"
+              f"abs-mj: this is a bug; run the same command with --debug for the traceback",
+              file=sys.stderr)
+        return 70
 
 
 if __name__ == "__main__":

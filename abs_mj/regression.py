@@ -119,10 +119,35 @@ def compare(key: str, old: dict[str, float], new: dict[str, float],
     return problems
 
 
+VERSIONED = ("mujoco", "numpy", "scipy", "python-can", "cantools", "mcap")
+"""Packages whose version can move a baseline (the solver, the maths, the frames)."""
+
+
+def versions() -> dict[str, str]:
+    """The Python and package versions of this environment, as the baseline file records them."""
+    import platform
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for name in VERSIONED:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def version_differences(recorded: dict[str, str], current: dict[str, str]) -> list[str]:
+    """'name: recorded -> current' for every recorded version that differs here."""
+    return [f"{k}: {v} -> {current.get(k, 'not installed')}" for k, v in sorted(recorded.items())
+            if current.get(k) != v]
+
+
 def update(cases: Iterable[Case], path: Path = BASELINE_FILE) -> dict[str, Any]:
     """Re-measure the cases and rewrite the baseline file (the explicit update command)."""
     data = load_baselines(path)
     data["tolerances"] = TOLERANCES
+    data["versions"] = versions()
     for case in cases:
         vals = measure(case)
         data["cases"][case.key] = {"tier": case.tier,
@@ -144,19 +169,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"updated {len(cases)} cases in {BASELINE_FILE}")
         return 0
     data = load_baselines()
-    bad = 0
+    differ = version_differences(data.get("versions", {}), versions())
+    if differ:
+        print(f"note: measured with other versions than the baselines ({'; '.join(differ)}); "
+              f"the pinned set is in constraints.txt")
+    changed: list[str] = []
+    missing: list[str] = []
     for c in cases:
         old = data["cases"].get(c.key)
         if old is None:
             print(f"{c.key}: no baseline (run with --update)")
-            bad += 1
+            missing.append(c.key)
             continue
         problems = compare(c.key, old, measure(c), data.get("tolerances", TOLERANCES))
         print(f"{c.key}: {'ok' if not problems else 'CHANGED'}")
         for p in problems:
             print("   ", p)
-        bad += bool(problems)
-    return 1 if bad else 0
+        if problems:
+            changed.append(c.key)
+    ok = len(cases) - len(changed) - len(missing)
+    print(f"\nbaseline: {ok} ok, {len(changed)} changed, {len(missing)} without a baseline"
+          + (f" (changed: {', '.join(changed)})" if changed else ""))
+    return 1 if changed or missing else 0
 
 
 if __name__ == "__main__":

@@ -98,7 +98,7 @@ def run_one(run: Run, mcap_dir: str | None = None) -> dict[str, Any]:
         observers = []
         if mcap_dir is not None:
             try:
-                from abs_mj.mcap_log import McapLogger
+                from abs_mj.log import McapLogger
             except ImportError:
                 McapLogger = None  # type: ignore[assignment]
             if McapLogger is not None:
@@ -150,7 +150,11 @@ def run_sweep(runs: Sequence[Run], *, workers: int = 1, backend: str = "local", 
             raise ScenarioError("sweep backend 'dask' needs dask[distributed]: pip install 'abs-mj[dask]'") from None
         cluster = None
         if scheduler:
-            client = Client(scheduler)
+            try:
+                client = Client(scheduler, timeout=10)
+            except (OSError, TimeoutError) as exc:
+                raise ScenarioError(f"--scheduler: no Dask scheduler answers at {scheduler!r} "
+                                    f"within 10 s ({type(exc).__name__}: {exc})") from None
         else:
             cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
                                    dashboard_address=None)
