@@ -6,6 +6,8 @@ own exceptions still catch them (``except ValueError`` catches a bad scenario).
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class AbsMjError(Exception):
     """Base class of every error raised on purpose by abs-mj."""
@@ -28,6 +30,28 @@ class ModelError(AbsMjError, RuntimeError):
 
 class SimulationError(AbsMjError, RuntimeError):
     """The simulation diverged (non-finite state) or was driven outside its valid range."""
+
+
+class LogFileError(AbsMjError, ValueError):
+    """An MCAP run log cannot be read completely. ``partial`` holds what could be read (a RunLog
+    or None)."""
+
+    def __init__(self, path: str, problem: str, partial: Any = None) -> None:
+        self.path = path
+        self.problem = problem
+        self.partial = partial
+        readable = partial.describe() if partial is not None else "nothing"
+        hint = ("; read_run(..., allow_truncated=True) returns it"
+                if partial is not None and partial.n_messages else "")
+        super().__init__(f"{path}: {problem}; still readable: {readable}{hint}")
+
+
+class TruncatedLogError(LogFileError):
+    """The file ends early (crash, kill or copy cut short): no footer, or a record cut off."""
+
+
+class CorruptLogError(LogFileError):
+    """The file holds damaged data (bad magic, CRC mismatch, undecodable record or message)."""
 
 
 def check_fields(obj: object, *, section: str, positive: "tuple[str, ...] | bool" = ()) -> None:
