@@ -46,6 +46,8 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
     "controller": {
         "name": (str, "none", None, "registered controller (abs-mj list)"),
         "params": (dict, {}, None, "parameters of the controller's dataclass (over the preset's values)"),
+        "coordinator": (dict, {}, None, "vehicle-level coordinator of the controller's family: rear "
+                                        "select-low and yaw-moment build-up delay (CoordinatorParams)"),
         "preset": (str, "auto", ("auto", "paper", "full_car"),
                    "parameter set under params: the paper's values, or the family's full-car set "
                    "(hydraulic brakes, estimated reference speed; the paper's values where it has none); "
@@ -145,6 +147,8 @@ class Scenario:
                     raise ScenarioError(f"{where}.{key}: unknown field; allowed: {sorted(specs)}")
             for key, spec in specs.items():
                 out[key] = _check_value(where, key, given[key], spec) if key in given else spec[1]
+            if section == "controller":
+                _check_coordinator(out["coordinator"], where)
             config[section] = out
         if "road" not in data:
             raise ScenarioError(f"{source}: missing section [road] (needs road.friction)")
@@ -186,6 +190,15 @@ class Scenario:
             else:
                 data[key] = value
         return Scenario.from_mapping(data, source=self.source)
+
+
+def _check_coordinator(given: Mapping[str, Any], where: str) -> None:
+    from abs_mj.controllers.coordinator import coordinator_params
+
+    try:
+        coordinator_params(given, where)
+    except ParameterError as exc:
+        raise ScenarioError(str(exc)) from None
 
 
 def _dataclass_section(section: str, given: Mapping[str, Any], where: str) -> dict[str, Any]:

@@ -1,20 +1,49 @@
 """Per-wheel ABS controllers: plain objects that see measurements and return brake commands.
 
-They know nothing of MuJoCo or CAN (ARCHITECTURE.md). Every controller is registered by name in
-``REGISTRY`` with a one-line description and the paper it comes from; ``make(name, **params)``
-builds one per wheel.
+They know nothing of MuJoCo or CAN (docs/architecture.md). Every controller is registered by name
+in ``REGISTRY`` with a one-line description and the paper it comes from; ``make(name, **params)``
+builds one per wheel, ``make_coordinator`` the vehicle-level coordinator of its family.
 """
 
 from __future__ import annotations
 
-from abs_mj.controllers.base import (PRESETS, REGISTRY, Controller, ControllerInfo, Coordinator, WheelMeasurement, make,
-                              make_coordinator, register, resolve_preset)
-from abs_mj.controllers import baseline as _baseline  # noqa: F401  (registers the baselines)
+from abs_mj.controllers.base import (
+    PRESETS,
+    REGISTRY,
+    BrakeCommand,
+    Controller,
+    ControllerInfo,
+    Coordinator,
+    WheelMeasurement,
+    make,
+    make_coordinator,
+    register,
+    resolve_preset,
+)
+from abs_mj.controllers.coordinator import AbsCoordinator, CoordinatorParams
 
-__all__ = ["PRESETS", "REGISTRY", "Controller", "ControllerInfo", "Coordinator", "WheelMeasurement", "make",
-           "make_coordinator", "register", "resolve_preset"]
+# Importing the families registers them.
+from abs_mj.controllers import baseline as _baseline  # noqa: F401
+from abs_mj.controllers import dash2012 as _dash2012  # noqa: F401
+from abs_mj.controllers import estimator as _estimator  # noqa: F401
 from abs_mj.controllers import li2020 as _li2020  # noqa: F401
 from abs_mj.controllers import mauer1995 as _mauer1995  # noqa: F401
-from abs_mj.controllers import estimator as _estimator, rule_based as _rule_based, slip as _slip  # noqa: F401,E402  (registers rule_based, pi_slip, constant_slip, oracle)
-from abs_mj.controllers import dash2012 as _dash2012  # noqa: F401
+from abs_mj.controllers import rule_based as _rule_based  # noqa: F401
+from abs_mj.controllers import slip as _slip  # noqa: F401
 from abs_mj.controllers import yi2002 as _yi2002  # noqa: F401
+
+__all__ = [
+    "PRESETS",
+    "REGISTRY",
+    "AbsCoordinator",
+    "BrakeCommand",
+    "Controller",
+    "ControllerInfo",
+    "Coordinator",
+    "CoordinatorParams",
+    "WheelMeasurement",
+    "make",
+    "make_coordinator",
+    "register",
+    "resolve_preset",
+]

@@ -4,49 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, fields, is_dataclass
-from typing import Any, Protocol
+from typing import Any
 
-from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand
+from abs_mj.controllers.coordinator import COORDINATOR_FIELDS, coordinator_params
 from abs_mj.errors import ParameterError
+from abs_mj.interfaces import BrakeCommand, Controller, Coordinator, WheelMeasurement
 
-BrakeCommand = PressureDemand | TorqueDemand | ValveCommand | None
-"""What a controller returns: a pressure or torque demand, a valve mode, or None (no intervention:
-the wheel cylinder follows the master cylinder)."""
-
-
-@dataclass(frozen=True)
-class WheelMeasurement:
-    """What a real ABS unit knows about one wheel at a control instant (SI units)."""
-
-    t_s: float
-    wheel: str
-    """"fl", "fr", "rl" or "rr"."""
-    wheel_speed_radps: float
-    """Measured wheel angular speed [rad/s]."""
-    wheel_radius_m: float
-    """Nominal rolling radius the unit is calibrated with [m]."""
-    reference_speed_mps: float
-    """Vehicle-level reference speed estimate [m/s]."""
-    longitudinal_accel_mps2: float
-    """Longitudinal acceleration from the accelerometer [m/s^2], negative when braking."""
-    master_pressure_pa: float
-    """Driver's master-cylinder pressure [Pa]."""
-    vehicle_speed_mps: float | None = None
-    """Measured vehicle speed [m/s], only where a paper assumes it is known."""
-    wheel_pressure_pa: float = 0.0
-    """Measured wheel-cylinder pressure [Pa] (pressure sensor of the hydraulic unit)."""
-    true_optimal_slip: float | None = None
-    """Slip at the friction peak of the surface under this wheel: given only to controllers whose
-    class sets ``needs_truth = True`` (the oracle reference bound), never to real controllers."""
-
-
-class Controller(Protocol):
-    period_s: float
-    """Sample period [s]; the run loop steps the controller every round(period_s / dt) physics steps."""
-
-    def reset(self) -> None: ...
-
-    def step(self, m: WheelMeasurement) -> BrakeCommand: ...
+__all__ = ["PRESETS", "REGISTRY", "BrakeCommand", "Controller", "ControllerInfo", "Coordinator",
+           "WheelMeasurement", "make", "make_coordinator", "register", "resolve_preset"]
 
 
 @dataclass(frozen=True)
@@ -56,8 +21,9 @@ class ControllerInfo:
     paper: str
     factory: Callable[..., Controller]
     params: type | None
-    coordinator: Callable[..., "Coordinator"] | None = None
-    """Vehicle-level combiner built with the same params object (None: commands pass unchanged)."""
+    coordinator: Callable[..., Coordinator] | None = None
+    """Vehicle-level combiner, built from ``controller.coordinator`` and the controller's period
+    (None: commands pass unchanged)."""
     presets: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     """Named parameter sets over the dataclass defaults (the paper's values), e.g. ``full_car``:
     the values that make the paper's controller work on this project's hydraulic full car."""
@@ -81,19 +47,8 @@ def resolve_preset(preset: str, *, vehicle_model: str) -> str:
     return preset
 
 
-class Coordinator(Protocol):
-    """Vehicle-level logic between the per-wheel controllers and the hydraulic unit (e.g. rear-axle
-    select-low, yaw-moment build-up delay). Optional: a controller class may name one in its
-    ``coordinator`` attribute; the run loop then passes the four commands through it."""
-
-    def reset(self) -> None: ...
-
-    def combine(self, measurements: "list[WheelMeasurement]", commands: "list[BrakeCommand]"
-                ) -> "list[BrakeCommand]": ...
-
-
 def register(name: str, *, description: str, paper: str, params: type | None = None,
-             coordinator: Callable[..., "Coordinator"] | None = None,
+             coordinator: Callable[..., Coordinator] | None = None,
              presets: Mapping[str, Mapping[str, Any]] | None = None,
              ) -> Callable[[Callable[..., Controller]], Callable[..., Controller]]:
     """Class decorator: ``@register("pi", description=..., paper=...)``. ``presets`` maps a preset
@@ -133,6 +88,9 @@ def _params(name: str, params: Mapping[str, Any] | None, where: str, *, preset: 
     assert is_dataclass(info.params)
     allowed = {f.name: f for f in fields(info.params)}
     for key, value in params.items():
+        if key not in allowed and key in COORDINATOR_FIELDS:
+            raise ParameterError(f"{where}.params.{key}: a coordinator setting, no longer a "
+                                 f"controller parameter; set controller.coordinator.{key}")
         if key not in allowed:
             raise ParameterError(f"{where}.params.{key}: unknown parameter of {name!r}; allowed: {sorted(allowed)}")
         if not isinstance(value, (int, float, bool, str)):
@@ -154,13 +112,19 @@ def make(name: str, *, params: Mapping[str, Any] | None = None, preset: str = "p
 
 
 def make_coordinator(name: str, *, params: Mapping[str, Any] | None = None, preset: str = "paper",
-                     where: str = "controller", torque_gain_nm_per_pa: Sequence[float] | None = None,
-                     ) -> "Coordinator | None":
-    """The vehicle-level combiner of a controller family, or None if it has none.
-    ``torque_gain_nm_per_pa`` (per wheel, the brake calibration the unit knows) lets it limit
-    torque demands in the pressure domain; without it torque demands pass its pressure limits."""
+                     coordinator: Mapping[str, Any] | None = None, where: str = "controller",
+                     torque_gain_nm_per_pa: Sequence[float] | None = None,
+                     ) -> Coordinator | None:
+    """The vehicle-level combiner of a controller family, or None if it has none. ``coordinator``
+    is the scenario's ``controller.coordinator`` table (CoordinatorParams fields); the combiner
+    runs at the controller's period. ``torque_gain_nm_per_pa`` (per wheel, the brake calibration
+    the unit knows) lets it limit torque demands in the pressure domain; without it torque
+    demands pass its pressure limits."""
     info, p = _params(name, params, where, preset=preset)
+    block = coordinator_params(coordinator, where)
     if info.coordinator is None:
         return None
-    kw = {} if torque_gain_nm_per_pa is None else {"torque_gain_nm_per_pa": tuple(torque_gain_nm_per_pa)}
-    return info.coordinator(**kw) if p is None else info.coordinator(p, **kw)
+    kw: dict[str, Any] = {"period_s": 0.005 if p is None else p.period_s}
+    if torque_gain_nm_per_pa is not None:
+        kw["torque_gain_nm_per_pa"] = tuple(torque_gain_nm_per_pa)
+    return info.coordinator(block, **kw)

@@ -9,12 +9,12 @@ import pytest
 
 from abs_mj import controllers
 from abs_mj import scenarios
-from abs_mj.brakes import TorqueDemand, ValveCommand, ValveMode
+from abs_mj.interfaces import TorqueDemand, ValveCommand, ValveMode
 from abs_mj.errors import ParameterError, ScenarioError
 from abs_mj.scenario import Scenario
 from abs_mj.sim import controller_preset, make_controllers
 from abs_mj.controllers.base import WheelMeasurement, register
-from abs_mj.controllers.rule_based import AbsCoordinator, RuleBasedParams
+from abs_mj.controllers.coordinator import AbsCoordinator, CoordinatorParams
 
 BAR = 1e5
 
@@ -74,7 +74,7 @@ def _four(t, pressures_bar):
 
 def test_gma_caps_a_torque_demand_through_the_brake_calibration():
     gain = (2.0e-3, 2.0e-3, 1.0e-3, 1.0e-3)  # N m per Pa
-    co = AbsCoordinator(RuleBasedParams(), torque_gain_nm_per_pa=gain)
+    co = AbsCoordinator(CoordinatorParams(), torque_gain_nm_per_pa=gain)
     dec = ValveCommand(ValveMode.DECREASE)
     co.combine(_four(0.30, [30, 3, 10, 10]), [TorqueDemand(6000.0), dec, None, None])
     assert co.split_mu_since_s == pytest.approx(0.30) and co.high_mu_wheel == 0
@@ -82,7 +82,7 @@ def test_gma_caps_a_torque_demand_through_the_brake_calibration():
     allowed_bar = 0.0 + 30.0 * 0.1  # gma_initial_dp + rate * 0.1 s
     assert out[0].torque_nm == pytest.approx(gain[0] * (3 + allowed_bar) * BAR)
     # without the calibration the torque demand passes; select-low of torques still applies
-    blind = AbsCoordinator(RuleBasedParams())
+    blind = AbsCoordinator(CoordinatorParams())
     blind.combine(_four(0.30, [30, 3, 10, 10]), [TorqueDemand(6000.0), dec, None, None])
     out = blind.combine(_four(0.40, [20, 3, 10, 10]),
                         [TorqueDemand(6000.0), dec, TorqueDemand(300.0), TorqueDemand(200.0)])

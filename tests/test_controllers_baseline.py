@@ -12,13 +12,14 @@ import pytest
 
 from abs_mj import controllers
 from abs_mj import scenarios
-from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
+from abs_mj.interfaces import PressureDemand, TorqueDemand, ValveCommand, ValveMode
 from abs_mj.errors import ParameterError
 from abs_mj.sim import Simulation
 from abs_mj.controllers.base import WheelMeasurement
 from abs_mj.controllers.estimator import (G_MPS2, ReferenceSpeedEstimator, ReferenceSpeedParams, RollingRadiusAdaptation,
                                    estimate_reference)
-from abs_mj.controllers.rule_based import AbsCoordinator, Phase, RuleBasedAbs, RuleBasedParams
+from abs_mj.controllers.coordinator import AbsCoordinator, CoordinatorParams
+from abs_mj.controllers.rule_based import Phase, RuleBasedAbs, RuleBasedParams
 from abs_mj.controllers.slip import (ConstantSlip, ConstantSlipParams, OracleParams, OracleSlip, PiSlip, PiSlipParams)
 
 BAR = 1e5
@@ -44,13 +45,30 @@ def test_registered_with_params_and_coordinators():
     for name in ("rule_based", "pi_slip", "constant_slip", "oracle"):
         assert name in controllers.REGISTRY
     assert controllers.REGISTRY["rule_based"].coordinator is AbsCoordinator
-    assert isinstance(controllers.make_coordinator("rule_based", params={"select_low_rear": False}),
-                      AbsCoordinator)
+    co = controllers.make_coordinator("rule_based", coordinator={"select_low_rear": False})
+    assert isinstance(co, AbsCoordinator) and co.params.select_low_rear is False
     assert controllers.make("oracle").needs_truth is True
     with pytest.raises(ParameterError):
         controllers.make("rule_based", params={"slip_threshold": 2.0})
     with pytest.raises(ParameterError):
         controllers.make("pi_slip", params={"output": "voltage"})
+
+
+def test_coordinator_settings_live_in_their_own_block():
+    from abs_mj.build import build_parts, make_controllers
+    from abs_mj.errors import ScenarioError
+    with pytest.raises(ParameterError, match=r"params\.select_low_rear.*controller\.coordinator\.select_low_rear"):
+        controllers.make("pi_slip", params={"select_low_rear": False})
+    with pytest.raises(ParameterError, match=r"coordinator\.gma_typo: unknown field"):
+        controllers.make_coordinator("rule_based", coordinator={"gma_typo": 1.0})
+    split = scenarios.load("split_mu_100_abs")
+    off = split.replace(controller={"coordinator": {"yaw_moment_delay": False}})
+    _, co = make_controllers(off.config, n_wheels=4)
+    assert co.params == CoordinatorParams(yaw_moment_delay=False) and co.period_s == 0.005
+    with pytest.raises(ScenarioError, match=r"controller\.coordinator\.select_low: unknown field"):
+        split.replace(controller={"coordinator": {"select_low": True}})
+    with pytest.raises(ScenarioError, match=r"controller\.coordinator\.select_low_rear"):
+        build_parts(split.replace(controller={"params": {"select_low_rear": False}}))
 
 
 def test_scenario_files():
@@ -262,7 +280,7 @@ def _four(t, pressures_bar, wheels=("fl", "fr", "rl", "rr")):
 
 
 def test_select_low_rear():
-    co = AbsCoordinator(RuleBasedParams())
+    co = AbsCoordinator(CoordinatorParams())
     out = co.combine(_four(0.0, [10, 10, 10, 10]), [None, None, INC, DEC])
     assert out[2] == DEC and out[3] == DEC
     out = co.combine(_four(0.005, [10, 10, 10, 10]), [None, None, None, HOLD])
@@ -270,7 +288,7 @@ def test_select_low_rear():
     out = co.combine(_four(0.01, [10, 10, 10, 10]),
                      [None, None, PressureDemand(pressure_pa=30 * BAR), PressureDemand(pressure_pa=20 * BAR)])
     assert out[2] == out[3] == PressureDemand(pressure_pa=20 * BAR)
-    off = AbsCoordinator(RuleBasedParams(select_low_rear=False))
+    off = AbsCoordinator(CoordinatorParams(select_low_rear=False))
     out = off.combine(_four(0.0, [10, 10, 10, 10]), [None, None, INC, DEC])
     assert out[2] == INC and out[3] == DEC
     single = co.combine([meas(t=0.0, v_wheel=20.0, v_ref=22.0)], [INC])  # quarter car: unchanged
@@ -278,8 +296,7 @@ def test_select_low_rear():
 
 
 def test_gma_arms_on_split_mu_and_limits_the_high_mu_wheel():
-    p = RuleBasedParams()
-    co = AbsCoordinator(p)
+    co = AbsCoordinator(CoordinatorParams())
     # fr (ice) enters control at 3 bar while fl is at 30 bar: split mu, fl is the high-mu wheel
     out = co.combine(_four(0.30, [30, 3, 10, 10]), [None, DEC, None, None])
     assert co.split_mu_since_s == pytest.approx(0.30) and co.high_mu_wheel == 0
@@ -296,13 +313,13 @@ def test_gma_arms_on_split_mu_and_limits_the_high_mu_wheel():
     assert out[0] == DEC
     out = co.combine(_four(0.6, [5, 3, 10, 10]), [PressureDemand(pressure_pa=80 * BAR), HOLD, None, None])
     assert out[0].pressure_pa == pytest.approx((3 + 30 * 0.3) * BAR)
-    off = AbsCoordinator(RuleBasedParams(yaw_moment_delay=False))
+    off = AbsCoordinator(CoordinatorParams(yaw_moment_delay=False))
     out = off.combine(_four(0.30, [30, 3, 10, 10]), [None, DEC, None, None])
     assert out[0] is None
 
 
 def test_gma_does_not_arm_on_a_uniform_road():
-    co = AbsCoordinator(RuleBasedParams())
+    co = AbsCoordinator(CoordinatorParams())
     co.combine(_four(0.30, [60, 58, 30, 30]), [DEC, None, None, None])  # first cycle, near-equal
     co.combine(_four(0.45, [60, 57, 30, 30]), [HOLD, DEC, None, None])
     # later out-of-phase cycling with tens of bar between the fronts: outside the window
