@@ -1,0 +1,391 @@
+"""Reading MCAP run logs: :func:`read_run` and the :class:`RunLog` it returns.
+
+Files are read sequentially (no summary needed), so a log cut short by a crash reads up to its
+last complete chunk. A truncated or damaged file raises :class:`TruncatedLogError` or
+:class:`CorruptLogError` naming the file, what is wrong and what could still be read.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import math
+import os
+import zlib
+from collections.abc import Sequence
+from struct import error as struct_error
+from typing import IO, Any
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.records import (
+    Attachment,
+    Channel,
+    Chunk,
+    DataEnd,
+    Footer,
+    Header,
+    Message,
+    MessageIndex,
+    Metadata,
+    Schema,
+    Statistics,
+)
+from mcap.stream_reader import StreamReader, get_chunk_data_stream
+
+from abs_mj.errors import CorruptLogError, LogFileError, TruncatedLogError
+
+
+class _ShortRead(Exception):
+    def __init__(self, pos: int, wanted: int, got: int) -> None:
+        self.pos, self.wanted, self.got = pos, wanted, got
+        super().__init__(f"wanted {wanted} bytes at byte {pos}, got {got}")
+
+
+class _StrictReader:
+    """File wrapper for mcap's StreamReader that raises on a short read (mcap's own reader would
+    parse a record cut off by truncation from the bytes that are there) and tracks the position."""
+
+    def __init__(self, f: IO[bytes]) -> None:
+        self._f = f
+        self.pos = 0
+
+    def read(self, n: int = -1) -> bytes:
+        data = self._f.read(n)
+        if n is not None and n >= 0 and len(data) != n:
+            raise _ShortRead(self.pos, n, len(data))
+        self.pos += len(data)
+        return data
+
+
+@dataclasses.dataclass
+class RunLog:
+    """What one MCAP run log holds, decoded. ``messages[topic]`` is a list of (log_time_ns,
+    message)."""
+
+    path: str
+    header: Header | None = None
+    metadata: dict[str, dict[str, str]] = dataclasses.field(default_factory=dict)
+    attachments: dict[str, bytes] = dataclasses.field(default_factory=dict)
+    messages: dict[str, list[tuple[int, Any]]] = dataclasses.field(default_factory=dict)
+    schemas: dict[str, str] = dataclasses.field(default_factory=dict)
+    """topic -> schema name."""
+    sequence: dict[str, list[int]] = dataclasses.field(default_factory=dict)
+    """topic -> the messages' sequence numbers (the writer's order across topics)."""
+    schema_data: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
+    """schema name -> JSON Schema."""
+    chunks: int = 0
+    complete: bool = False
+    """The file has its Data End, summary and Footer (the writer was finished)."""
+    problem: str | None = None
+    size_bytes: int = 0
+    corrupt: bool = False
+    """Damaged data was found (as opposed to a file that merely ends early)."""
+    _signals: dict[str, np.ndarray] | None = dataclasses.field(default=None, repr=False)
+
+    # -- overview ----------------------------------------------------------------------------------
+    @property
+    def n_messages(self) -> int:
+        return sum(len(v) for v in self.messages.values())
+
+    @property
+    def truncated(self) -> bool:
+        return not self.complete
+
+    def time_range_s(self) -> tuple[float, float] | None:
+        times = ([t for v in self.messages.values() for t, _ in v[:1]]
+                 + [v[-1][0] for v in self.messages.values() if v])
+        return (min(times) / 1e9, max(times) / 1e9) if times else None
+
+    def describe(self) -> str:
+        rng = self.time_range_s()
+        span = f", sim time {rng[0]:.3f}..{rng[1]:.3f} s" if rng else ""
+        parts = [f"{self.chunks} complete chunk(s), {self.n_messages} messages on "
+                 f"{len(self.messages)} topic(s){span}"]
+        parts.append(f"metadata {sorted(self.metadata) or 'none'}")
+        parts.append(f"attachments {sorted(self.attachments) or 'none'}")
+        parts.append("metrics: " + ("yes" if self.metrics is not None else "missing"))
+        return "; ".join(parts)
+
+    # -- run information ---------------------------------------------------------------------------
+    @property
+    def run_info(self) -> dict[str, str]:
+        return self.metadata.get("abs_mj.run", {})
+
+    @property
+    def versions(self) -> dict[str, str]:
+        return self.metadata.get("abs_mj.versions", {})
+
+    @property
+    def wheels(self) -> tuple[str, ...]:
+        if "wheels" in self.run_info:
+            return tuple(json.loads(self.run_info["wheels"]))
+        first = self.messages.get("/wheels")
+        return tuple(k for k in first[0][1] if k != "t_s") if first else ()
+
+    def scenario_mapping(self) -> dict[str, Any]:
+        if "scenario.json" not in self.attachments:
+            raise LogFileError(self.path, "no scenario.json attachment: this log cannot be rerun",
+                               self)
+        return json.loads(self.attachments["scenario.json"])
+
+    def scenario(self) -> Any:
+        """The run's scenario rebuilt from the stored mapping (validated again)."""
+        from abs_mj.scenario import Scenario
+        return Scenario.from_mapping(self.scenario_mapping(), source=f"{self.path}: scenario.json")
+
+    def topic(self, name: str) -> list[Any]:
+        return [m for _, m in self.messages.get(name, [])]
+
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        return self.topic("/events")
+
+    def run_events(self) -> list[tuple[float, str, str]]:
+        """The run's own events (not the logger's derived ones) as RunResult.events has them."""
+        return [(e["t_s"], e["name"], e["detail"]) for e in self.events if not e.get("derived")]
+
+    @property
+    def result(self) -> dict[str, Any] | None:
+        v = self.topic("/metrics")
+        return v[-1] if v else None
+
+    @property
+    def metrics(self) -> dict[str, Any] | None:
+        r = self.result
+        return r["metrics"] if r is not None else None
+
+    @property
+    def control_steps(self) -> list[dict[str, Any]]:
+        return self.topic("/controller")
+
+    @property
+    def can_frames(self) -> list[dict[str, Any]]:
+        return self.topic("/can")
+
+    def qpos(self) -> tuple[np.ndarray, np.ndarray]:
+        rows = self.topic("/qpos")
+        return (np.array([r["t_s"] for r in rows]),
+                np.array([r["qpos"] for r in rows], dtype=float).reshape(len(rows), -1))
+
+    @property
+    def signals(self) -> dict[str, np.ndarray]:
+        """Signals as RunResult.signals has them (scalars (n,), per-wheel (n, n_wheels) in wheel
+        order), plus the logged extras (ay_mps2, master_pressure_pa, circ_speed_mps, slip_angle_rad,
+        valve_mode, locked)."""
+        if self._signals is None:
+            veh = self.topic("/vehicle")
+            whl = self.topic("/wheels")
+            n = min(len(veh), len(whl))
+            out: dict[str, np.ndarray] = {}
+            if veh:
+                for k in veh[0]:
+                    out[k] = np.array([_f(r.get(k)) for r in veh[:n]], dtype=float)
+            wheels = self.wheels
+            if whl and wheels:
+                for k in whl[0][wheels[0]]:
+                    out[k] = np.array([[_f(r[w].get(k)) for w in wheels] for r in whl[:n]],
+                                      dtype=float).reshape(n, len(wheels))
+            self._signals = out
+        return self._signals
+
+
+def _f(v: Any) -> float:
+    return math.nan if v is None else float(v)
+
+
+def read_run(path: str | os.PathLike | IO[bytes], *, allow_truncated: bool = False,
+             topics: Sequence[str] | None = None) -> RunLog:
+    """Read an MCAP run log sequentially (it needs no summary, so a truncated file reads too).
+
+    Raises :class:`TruncatedLogError` when the file ends early and :class:`CorruptLogError` when it
+    holds damaged data, each naming the file, what is wrong and what could still be read (in
+    ``exc.partial``); with ``allow_truncated=True`` the readable part is returned instead, with
+    ``log.complete`` False and ``log.problem`` saying why. ``topics`` limits which messages are
+    decoded (all by default).
+    """
+    if isinstance(path, (str, os.PathLike)):
+        name = str(path)
+        try:
+            f: IO[bytes] = open(path, "rb")
+        except FileNotFoundError:
+            raise LogFileError(name, "no such file") from None
+        own = True
+    else:
+        f, name, own = path, getattr(path, "name", "<stream>"), False
+    try:
+        return _read(f, name, allow_truncated=allow_truncated,
+                     topics=set(topics) if topics else None)
+    finally:
+        if own:
+            f.close()
+
+
+def _chunk_records(chunk: Chunk) -> list[tuple[int, Any]]:
+    """(offset in the uncompressed chunk, record) of the schemas, channels and messages of a chunk;
+    raises on a CRC mismatch or a record that runs past the chunk's end."""
+    stream, length = get_chunk_data_stream(chunk, validate_crc=True)
+    out: list[tuple[int, Any]] = []
+    while stream.count < length:
+        off = stream.count
+        opcode = stream.read1()
+        n = stream.read8()
+        if stream.count + n > length:
+            raise ValueError(f"record of {n} bytes at offset {off} runs past the chunk's end "
+                             f"({length} bytes)")
+        if opcode == Opcode.MESSAGE:
+            out.append((off, Message.read(stream, n)))
+        elif opcode == Opcode.CHANNEL:
+            out.append((off, Channel.read(stream)))
+        elif opcode == Opcode.SCHEMA:
+            out.append((off, Schema.read(stream)))
+        else:
+            stream.read(n)
+    return out
+
+
+def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | None) -> RunLog:
+    try:
+        size = os.fstat(f.fileno()).st_size
+    except (AttributeError, OSError, io.UnsupportedOperation):
+        pos = f.tell()
+        f.seek(0, io.SEEK_END)
+        size = f.tell() - pos
+        f.seek(pos)
+    log = RunLog(path=name, size_bytes=size)
+    if size < 8:
+        what = "empty file" if size == 0 else f"only {size} bytes"
+        raise CorruptLogError(name, f"{what}: not an MCAP file")
+    src = _StrictReader(f)
+    reader = StreamReader(src, skip_magic=False, emit_chunks=True, validate_crcs=True,
+                          record_size_limit=max(size, 1024))
+    channels: dict[int, Channel] = {}
+    schemas: dict[int, Schema] = {}
+    problems: list[str] = []
+    corrupt = False
+    last_good = 0
+    stats: Statistics | None = None
+    footer: Footer | None = None
+    saw_data_end = False
+    # channel -> (log time, offset) of the last chunk's messages
+    index: dict[int, list[tuple[int, int]]] = {}
+    chunk_at = 0
+
+    def take(rec: Any) -> None:
+        nonlocal stats, saw_data_end
+        if isinstance(rec, Message):
+            ch = channels.get(rec.channel_id)
+            if ch is None:
+                raise ValueError(f"message on unknown channel id {rec.channel_id}")
+            if topics is not None and ch.topic not in topics:
+                return
+            log.messages.setdefault(ch.topic, []).append((rec.log_time, json.loads(rec.data)))
+            log.sequence.setdefault(ch.topic, []).append(rec.sequence)
+        elif isinstance(rec, Schema):
+            schemas[rec.id] = rec
+            if rec.encoding == "jsonschema" and rec.data:
+                try:
+                    log.schema_data[rec.name] = json.loads(rec.data)
+                except ValueError:
+                    pass
+        elif isinstance(rec, Channel):
+            channels[rec.id] = rec
+            sch = schemas.get(rec.schema_id)
+            log.schemas[rec.topic] = sch.name if sch is not None else ""
+            log.messages.setdefault(rec.topic, [])
+        elif isinstance(rec, Metadata):
+            log.metadata[rec.name] = dict(rec.metadata)
+        elif isinstance(rec, Attachment):
+            log.attachments[rec.name] = bytes(rec.data)
+        elif isinstance(rec, Header):
+            log.header = rec
+        elif isinstance(rec, Statistics):
+            stats = rec
+        elif isinstance(rec, DataEnd):
+            saw_data_end = True
+
+    try:
+        for rec in reader.records:
+            if isinstance(rec, Chunk):
+                before = {k: len(v) for k, v in log.messages.items()}
+                chunk_at = last_good
+                index = {}
+                try:
+                    for off, r in _chunk_records(rec):
+                        take(r)
+                        if isinstance(r, Message):
+                            index.setdefault(r.channel_id, []).append((r.log_time, off))
+                except Exception as exc:  # CRC mismatch, bad compression, bad JSON: skip this chunk
+                    corrupt = True
+                    index = {}
+                    for k, v in log.messages.items():  # drop what the bad chunk had added
+                        del v[before.get(k, 0):]
+                        del log.sequence.setdefault(k, [])[before.get(k, 0):]
+                    problems.append(f"chunk at byte {chunk_at} ({rec.message_start_time / 1e9:.3f}"
+                                    f"..{rec.message_end_time / 1e9:.3f} s) is damaged and was "
+                                    f"skipped: {type(exc).__name__}: {exc}")
+                else:
+                    log.chunks += 1
+            elif isinstance(rec, MessageIndex):
+                want = sorted(index.get(rec.channel_id, []))
+                if index and sorted(rec.records) != want:
+                    corrupt = True
+                    problems.append(f"the message index of channel {rec.channel_id} after the "
+                                    f"chunk at byte {chunk_at} does not match the chunk's messages "
+                                    f"(damaged index; the messages themselves are intact)")
+            else:
+                if isinstance(rec, Footer):
+                    footer = rec
+                take(rec)
+            last_good = src.pos
+            if isinstance(rec, Footer):
+                log.complete = True
+    except _ShortRead as exc:
+        if exc.got == 0 and exc.pos == last_good:
+            if saw_data_end:
+                problems.append(f"file ends at byte {exc.pos} inside the summary section "
+                                f"(no footer)")
+            else:
+                problems.append(f"file ends at byte {exc.pos} after the last complete record, "
+                                f"without Data End and Footer: the writer was never finished "
+                                f"(crash, kill or copy cut short)")
+        else:
+            problems.append(f"file ends at byte {size} inside a record that starts at byte "
+                            f"{last_good} (truncated: crash, kill or copy cut short)")
+    except (McapError, ValueError, struct_error) as exc:
+        corrupt = True
+        problems.append(f"damaged data after byte {last_good}: {type(exc).__name__}: {exc}")
+    if log.complete and stats is not None and not corrupt:
+        counts = {topic: len(v) for topic, v in log.messages.items()}
+        if topics is None and stats.message_count != sum(counts.values()):
+            corrupt = True
+            problems.append(f"the summary counts {stats.message_count} messages, the data "
+                            f"section holds {sum(counts.values())}")
+    if log.complete and log.header is None:
+        corrupt = True
+        problems.append("no header record")
+    if log.complete and footer is not None and footer.summary_crc and footer.summary_start:
+        try:
+            here = f.tell()
+            f.seek(footer.summary_start)
+            summary = f.read(size - 8 - 4 - footer.summary_start)
+            f.seek(here)
+        except (OSError, ValueError, io.UnsupportedOperation):
+            summary = None
+        if summary is not None and zlib.crc32(summary) != footer.summary_crc:
+            corrupt = True
+            problems.append(f"the summary section (byte {footer.summary_start} on) fails its CRC: "
+                            f"the index a seeking reader (Foxglove) uses is damaged; the data "
+                            f"section read fine")
+    if problems:
+        log.complete = log.complete and not corrupt
+        log.corrupt = corrupt
+        log.problem = "; ".join(problems)
+        if not allow_truncated:
+            cls = CorruptLogError if corrupt else TruncatedLogError
+            raise cls(name, log.problem, log)
+    return log
+
+
