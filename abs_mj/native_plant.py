@@ -1,4 +1,4 @@
-"""NativePlant: ``abs_mj.plant.Plant`` with the per-step force computation in C (issue 7).
+"""NativePlant: ``abs_mj.plant.Plant`` with the per-step force computation in C.
 
 Drop-in for :class:`abs_mj.plant.Plant`: the same constructor, public attributes and methods. The
 MuJoCo control callback is a C function (``abs_mj/native/abs_native.c``, installed with
@@ -19,7 +19,7 @@ bit for bit on the same machine, see tests/test_native_equivalence.py):
 * ``energy`` is a live mapping over a C array (``dict(plant.energy)`` copies it).
 * ``error`` is the exception the Python plant would have raised (same type and message).
 
-Design choice (issue 7, option (b)): the C code never reads MuJoCo's structs, so a header/runtime
+Design choice: the C code never reads MuJoCo's structs, so a header/runtime
 mismatch cannot corrupt memory. It gets raw pointers to the numpy views of the MjData arrays it
 needs (``xpos``, ``xipos``, ``xmat``, ``cvel``, ``subtree_com``, ``xfrc_applied``) and of
 ``MjModel.dof_frictionloss``; mj_makeData/mj_makeModel allocate those once and they stay put while
