@@ -22,8 +22,9 @@ from typing import Any
 import numpy as np
 
 from abs_mj.errors import AbsMjError
-from abs_mj.mcap_log import (COMMAND_KINDS, McapLogger, RunLog, _model_file, decode_measurement, encode_command,
-                             read_run, software_versions)
+from abs_mj.interfaces import COMMAND_KINDS, encode_command
+from abs_mj.log import McapLogger, RunLog, decode_measurement, read_run, software_versions
+from abs_mj.log import model_file as _model_file
 
 __all__ = ["CheckResult", "Difference", "RerunResult", "ReplayError", "build_simulation", "check", "compare",
            "compare_logs", "rerun", "signal_differences"]

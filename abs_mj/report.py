@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from abs_mj.mcap_log import RunLog
+from abs_mj.log import RunLog
 
 __all__ = ["Report", "render_video", "summary_text", "write_report"]
 
@@ -303,7 +303,7 @@ def _states(log: RunLog, fps: int) -> tuple[np.ndarray, np.ndarray, str | None]:
     ts, q = log.qpos()
     note = None
     if len(ts) < 2:
-        from abs_mj.mcap_log import McapLogger, read_run
+        from abs_mj.log import McapLogger, read_run
         from abs_mj.replay import build_simulation
         buf = io.BytesIO()
         with McapLogger(buf, qpos_period_s=1.0 / fps, tf_period_s=1.0) as lg:

@@ -232,7 +232,7 @@ def time_can_mcap(seconds: float, repeat: int, tmpdir: str) -> tuple[float, floa
     with MCAP logging on, on split mu. Returns (wall CAN+MCAP, wall CAN only, wall direct+MCAP,
     simulated seconds), best of repeat."""
     from abs_mj import scenarios
-    from abs_mj.mcap_log import McapLogger
+    from abs_mj.log import McapLogger
     base = scenarios.load("split_mu_100_can").replace(sim={"max_time_s": seconds})
     direct = base.replace(can={"enabled": False})
     make = {"can+mcap": (base, True), "can": (base, False), "direct+mcap": (direct, True)}
@@ -278,7 +278,7 @@ def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
     from mcap.reader import make_reader
     from mcap.writer import CompressionType
 
-    from abs_mj.mcap_log import DEFAULT_CHUNK_SIZE, ZSTD_LEVEL, _ChunkedWriter  # as the run writes
+    from abs_mj.log.writer import DEFAULT_CHUNK_SIZE, ZSTD_LEVEL, _ChunkedWriter  # as the run writes
     from abs_mj.can_bridge.bus import Frame, new_channel_name
 
     with open(log_path, "rb") as f:

@@ -24,7 +24,7 @@ from mcap.reader import make_reader
 from abs_mj import controllers as registry
 from abs_mj import scenarios
 from abs_mj.control import DirectControl
-from abs_mj.mcap_log import (TOPICS, McapCanReader, McapCanWriter, McapLogger, read_run)
+from abs_mj.log import TOPICS, McapCanReader, McapCanWriter, McapLogger, read_run
 from abs_mj.sim import Simulation
 
 WHEEL_SPEED_ID = 0x1A0
@@ -291,10 +291,10 @@ def can_plugin(tmp_path, monkeypatch):
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: abs-mj-mcap-plugin\nVersion: 0.0.0\n")
     (dist / "entry_points.txt").write_text(textwrap.dedent("""\
         [can.io.message_writer]
-        .mcap = abs_mj.mcap_log:McapCanWriter
+        .mcap = abs_mj.log.canio:McapCanWriter
 
         [can.io.message_reader]
-        .mcap = abs_mj.mcap_log:McapCanReader
+        .mcap = abs_mj.log.canio:McapCanReader
         """))
     monkeypatch.syspath_prepend(str(site))
     import can.io.logger

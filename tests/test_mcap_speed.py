@@ -1,4 +1,4 @@
-"""The fast paths of abs_mj.mcap_log against plain references: the chunked writer against mcap's own
+"""The fast paths of abs_mj.log against plain references: the chunked writer against mcap's own
 Writer (byte for byte), and the JSON templates against ``dumps`` (the module's plain encoding)."""
 
 from __future__ import annotations
@@ -14,8 +14,9 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
-from abs_mj import mcap_log
-from abs_mj.mcap_log import McapLogger, _ChunkedWriter
+from abs_mj.log import McapLogger
+from abs_mj.log import encoding as mcap_log
+from abs_mj.log.writer import _ChunkedWriter
 
 
 def _drive(w, seed: int) -> None:

@@ -15,8 +15,8 @@ import pytest
 
 from abs_mj import scenarios
 from abs_mj import cli, replay
-from abs_mj.mcap_log import (CorruptLogError, LogFileError, McapCanReader, McapLogger, TruncatedLogError,
-                             read_run)
+from abs_mj.log import (CorruptLogError, LogFileError, McapCanReader, McapLogger, TruncatedLogError,
+                        read_run)
 from abs_mj.sim import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -90,7 +90,7 @@ def test_killed_run_leaves_a_readable_file(tmp_path):
     script = textwrap.dedent(f"""
         import os, signal
         from abs_mj import scenarios
-        from abs_mj.mcap_log import McapLogger
+        from abs_mj.log import McapLogger
         from abs_mj.sim import Simulation
         class Killer:
             def start(self, sim): pass
@@ -178,7 +178,7 @@ def test_not_an_mcap_file(tmp_path):
 
 def test_python_can_reader_reports_truncation(tmp_path):
     import can
-    from abs_mj.mcap_log import McapCanWriter
+    from abs_mj.log import McapCanWriter
     out = tmp_path / "bus.mcap"
     w = McapCanWriter(str(out), chunk_size=2048)
     for i in range(400):

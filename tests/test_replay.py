@@ -9,7 +9,7 @@ import pytest
 
 from abs_mj import scenarios
 from abs_mj import cli, replay
-from abs_mj.mcap_log import McapLogger, read_run
+from abs_mj.log import McapLogger, read_run
 from abs_mj.sim import Simulation
 
 SCENARIOS = ("stop_100_dry_asphalt_fixed_40bar", "quarter_li_defined_road", "split_mu_100", "split_mu_100+rule_based")

@@ -10,7 +10,7 @@ pytest.importorskip("matplotlib", reason="abs-mj report needs matplotlib")
 
 from abs_mj import scenarios
 from abs_mj import cli, report, scene
-from abs_mj.mcap_log import McapLogger, read_run
+from abs_mj.log import McapLogger, read_run
 from abs_mj.sim import Simulation
 
 PNG = b"\x89PNG\r\n\x1a\n"
