@@ -31,7 +31,7 @@ for _s in BURCKHARDT_SURFACES:
                    ("straight", "fixed_pressure", _s))
 
 
-# -- the scenario library of issue 6 (ABS on: the classic rule-based unit) ----------------------
+# -- the scenario library (ABS on: the classic rule-based unit) ---------------------------------
 
 ABS = {"name": "rule_based"}
 

@@ -1,4 +1,6 @@
-"""Dash & Subudhi 2012 (seed 001): adaptive sliding-mode slip control with surface (35) vs (36).
+"""Dash & Subudhi 2012: adaptive sliding-mode slip control with surface (35) vs (36).
+
+Source: docs/reference.md, "Seed papers".
 
 What the paper publishes (sec. V, Fig. 5-8, Table 1): m = 1400 kg, J = 0.65 kg m^2, r = 0.31 m,
 n_w = 4, 90 km/h (wheel 89.2 km/h), torque limit 2000 N m, desired slip 0.2 "tracked excellently

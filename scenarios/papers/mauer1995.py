@@ -1,4 +1,4 @@
-"""Mauer 1995 (seed 002), "A Fuzzy Logic Controller for an ABS Braking System": our runs beside the
+"""Mauer 1995, "A Fuzzy Logic Controller for an ABS Braking System": our runs beside the
 published figures. ``abs-mj reproduce mauer1995``.
 
 Published (sec. VI, Figs. 12-17), quarter car from 30 m/s, quantising actuator, 5 ms sampling:
