@@ -102,7 +102,8 @@ class Simulation:
                            load_transfer_h_over_l=vehicle["load_transfer_h_over_l"])
         self.wheels = tuple(w.key for w in self.plant.wheels)
         n = len(self.wheels)
-        self.brakes = brakes_mod.BrakeSystem(parts.brake_params, n_wheels=n, dt_s=cfg["sim"]["physics_dt_s"])
+        self.brakes = brakes_mod.make_brake_system(parts.brake_params, n_wheels=n,
+                                                   dt_s=cfg["sim"]["physics_dt_s"])
         ctrl = cfg["controller"]
         self.controller_preset = controller_preset(cfg)
         if controller_factory is None:

@@ -15,13 +15,12 @@ import warnings
 import numpy as np
 import pytest
 
-import abs_mj.brakes as brakes_mod
+import abs_mj.brakes.native as brakes_mod
 import abs_mj.sim as sim_mod
 from abs_mj import scenarios
 from abs_mj import native
 from abs_mj.brakes import (
     BrakeParams,
-    BrakeSystem,
     ModulatorParams,
     PedalParams,
     PressureDemand,
@@ -31,6 +30,7 @@ from abs_mj.brakes import (
     ValveMode,
     default_front_axle,
 )
+from abs_mj.brakes import make_brake_system as BrakeSystem  # the native twin where it applies
 from abs_mj.errors import ParameterError
 
 pytestmark = pytest.mark.skipif(native.load() is None,
