@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from abs_mj.brakes import PressureDemand
-from abs_mj.errors import ParameterError
-from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
+from abs_mj.controllers.base import register
+from abs_mj.interfaces import BrakeCommand, PressureDemand, WheelMeasurement
+from abs_mj.validation import check_range
 
 
 @register("none", description="No ABS: the pedal passes straight through (wheels lock on hard braking)",
@@ -28,8 +27,7 @@ class FixedPressureParams:
     """Wheel-cylinder pressure cap [bar] (converted to Pa at this edge)."""
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.pressure_bar) and 0.0 <= self.pressure_bar <= 250.0):
-            raise ParameterError(f"controller.pressure_bar: must be in [0, 250], got {self.pressure_bar!r}")
+        check_range("FixedPressureParams", "pressure_bar", self.pressure_bar, 0.0, 250.0, "bar")
 
 
 @register("fixed_pressure", description="Caps every wheel cylinder at a fixed pressure (no feedback)",

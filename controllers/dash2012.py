@@ -81,9 +81,7 @@ Two consequences of the equations worth knowing:
   plant whose b is the nominal one the estimate settles at mu_p b_hat / b = 0.98 mu_p (s = 0 needs
   f_a + mu_p h = (b / b_hat) (f_a + theta_hat h)); it equals mu_p only when b = b_hat.
 * Inside the boundary layer the loop gain is K / phi, and K of (45) grows as 1 / x1 (through H and
-  |u_hat|): a fixed phi chatters at low speed against the motor's L/R lag. With the defaults
-  (phi = 0.05, 1 ms) both surfaces are chatter-free down to the cut-out; phi = 0.01 chatters
-  below ~15 m/s (slip error > 0.01 below 8 m/s), a 5 ms period below ~4 m/s (scenarios/papers/dash2012.py, tests/test_dash2012.py).
+  |u_hat|): a fixed phi chatters at low speed against the motor's L/R lag (docs/tuning.md).
 """
 
 from __future__ import annotations
@@ -91,11 +89,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from abs_mj.brakes import TorqueDemand
-from abs_mj.errors import ParameterError
-from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
+from abs_mj.controllers.base import register
+from abs_mj.controllers.coordinator import AbsCoordinator
 from abs_mj.controllers.estimator import RollingRadiusAdaptation
-from abs_mj.controllers.rule_based import AbsCoordinator
+from abs_mj.interfaces import BrakeCommand, TorqueDemand, WheelMeasurement
+from abs_mj.validation import check_bool, check_range, param_error
 
 __all__ = [
     "DashModel",
@@ -249,12 +247,9 @@ def adapt_theta(theta: float, *, h_hat: float, s: float, gamma: float, dt: float
 # ------------------------------------------------------------------------------------------------
 
 
-def _check(owner: str, name: str, value: object, lo: float, hi: float, *, lo_open: bool = False) -> None:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) \
-        and (value > lo if lo_open else value >= lo) and value <= hi
-    if not ok:
-        lb = "(" if lo_open else "["
-        raise ParameterError(f"{owner}.{name}: must be a number in {lb}{lo:g}, {hi:g}], got {value!r}")
+def _check(owner: str, name: str, value: object, lo: float, hi: float, *,
+           lo_open: bool = False) -> None:
+    check_range(owner, name, value, lo, hi, lo_open=lo_open)
 
 
 @dataclass(frozen=True)
@@ -309,13 +304,8 @@ class SmcDashParams:
     """k_i of (36) [1/s] (1 = the literal (36)) [likely]."""
     integral_limit: float = 0.0
     """Anti-windup of (36) [slip]: while the slip error lambda - lambda_d has one sign, the integral
-    term k_i int (lambda - lambda_d) dt may oppose it by at most this (it is clipped there; terms of
-    the error's own sign are not limited); 0 = off (the paper's unbounded integral). During the
-    first apply the slip sits below the target for most of a second; the integral built up then
-    keeps s of the apply's sign until the slip error cancels it, i.e. it holds the brake on until
-    the slip is lambda_d + k_i int, far past the tyre's peak, and on a low wheel speed the wheel
-    locks before the release arrives. The same holds after a release with the signs swapped
-    (holding the brake off) [ours]."""
+    term k_i int (lambda - lambda_d) dt may oppose it by at most this (terms of the error's own
+    sign are not limited); 0 = off (the paper's unbounded integral) [ours; docs/tuning.md]."""
     max_torque_nm: float = 2000.0
     """|T_b| limit (sec. V: "The breaking torque is limited to 2000 Nm")."""
     period_s: float = 0.001
@@ -328,31 +318,23 @@ class SmcDashParams:
     """Largest loop gain K / phi of the boundary layer [rad/s]; 0 = off (a fixed phi, the paper's
     runs). With it the layer widens to phi = max(phi, K / bandwidth), Slotine & Li's balance
     condition (ref. [10], sec. 7.2: K / phi = lambda, the bandwidth the unmodelled actuator
-    dynamics allow). Needed behind a hydraulic brake's dead time, where K / phi of a fixed layer
-    (K ~ 1 / x1) is 10-100 times what the loop can take [ours]."""
+    dynamics allow), needed behind a hydraulic brake's dead time [ours]."""
     model_at_target: bool = False
     """Evaluate the model terms f_a, h and their bounds F_a, H of (26), (27), (40) at lambda_d
-    instead of at the measured slip; False = the paper. On a hydraulic brake the measured-slip
-    form closes a positive feedback through the model's tyre slope (d(theta h)/d lambda) that is
-    meant to cancel the tyre's own stiffness; behind a 35 ms dead time it cannot, and the
-    equivalent control swings with every slip ripple. At lambda_d the equivalent control is the
-    adapted torque the road holds at the target slip, and (47) adapts it [ours]."""
+    instead of at the measured slip; False = the paper. At lambda_d the equivalent control is the
+    adapted torque the road holds at the target slip, with no cancellation of the tyre slope
+    through the dead time [ours; docs/tuning.md]."""
     adapt_radius: bool = False
     """Take the wheel's circumferential speed as omega times a rolling radius learnt while the wheel
     rolls freely (controllers.estimator.RollingRadiusAdaptation on ``m.wheel_radius_m``), so that
     lambda compares it with the estimated reference speed on one calibration; x2 = omega R / r_w.
     Off = the paper (x2 = omega, v measured) [ours]."""
-    select_low_rear: bool = True
-    """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the torque
-    demands (does nothing on a quarter car)."""
-    yaw_moment_delay: bool = True
-    """Vehicle level: cap the high-mu front wheel's torque demand on split mu (GMA, through the
-    brake calibration; does nothing on a quarter car)."""
 
     def __post_init__(self) -> None:
         o = "SmcDashParams"
         if isinstance(self.surface, bool) or self.surface not in SURFACES:
-            raise ParameterError(f"{o}.surface: must be 35 or 36 (Dash eq. (35) / (36)), got {self.surface!r}")
+            raise param_error(o, "surface",
+                              f"must be 35 or 36 (Dash eq. (35) / (36)), got {self.surface!r}")
         _check(o, "lambda_d", self.lambda_d, 0.0, 0.9, lo_open=True)
         _check(o, "vehicle_mass_kg", self.vehicle_mass_kg, 0.0, 1e5, lo_open=True)
         _check(o, "wheel_inertia_kg_m2", self.wheel_inertia_kg_m2, 0.0, 100.0, lo_open=True)
@@ -375,9 +357,8 @@ class SmcDashParams:
         _check(o, "period_s", self.period_s, 0.0, 0.1, lo_open=True)
         _check(o, "min_speed_mps", self.min_speed_mps, 0.0, 30.0)
         _check(o, "bandwidth_radps", self.bandwidth_radps, 0.0, 1e5)
-        for name in ("model_at_target", "adapt_radius", "select_low_rear", "yaw_moment_delay"):
-            if not isinstance(getattr(self, name), bool):
-                raise ParameterError(f"{o}.{name}: must be true or false, got {getattr(self, name)!r}")
+        for name in ("model_at_target", "adapt_radius"):
+            check_bool(o, name, getattr(self, name))
 
     def model(self) -> DashModel:
         return DashModel(m=self.vehicle_mass_kg, j=self.wheel_inertia_kg_m2, r=self.wheel_radius_m,
@@ -461,32 +442,21 @@ FULL_CAR_PRESET = {
     # The full car's own Table-1 quantities (models/car.xml), in place of Dash's HEV:
     "vehicle_mass_kg": 1500.0,  # total mass of the car
     "wheel_inertia_kg_m2": 1.0,  # wheel + rotor spin inertia
-    "wheel_radius_m": 0.30,  # loaded rolling radius (0.299 m front / 0.304 m rear at static load)
-    "normal_load_n": 4268.0,  # static front wheel load (58 % of 1500 kg g / 2): the axle that brakes most
-    # theta = mu_p F_N(dynamic) / F_N(static) on the front: dry mu_p 1.17 x (4268 + 1500 N of load
-    # transfer at 1 g, h/L = 0.55/2.7) / 4268 = 1.58 -> 1.6, so the adapted torque can reach the peak
-    "theta_max": 1.6,
-    "theta0": 0.3,  # start at a snow-level estimate (snow mu_p 0.19): the first apply cannot overshoot a low-mu road
-    # One fixed target for every road, as pi_slip (0.12: >= 98 % of the peak on dry, wet and snow;
-    # the loaded front wheels read ~0.02 low, so they run near 0.14); the model's peak is put at the
-    # target, so the equivalent control is the torque the road holds there
+    "wheel_radius_m": 0.30,  # loaded rolling radius
+    "normal_load_n": 4268.0,  # static front wheel load: the axle that brakes most
+    "theta_max": 1.6,  # dry mu_p with the front's dynamic load over its static load
+    "theta0": 0.3,  # a snow-level start: the first apply cannot overshoot a low-mu road
+    # One fixed target for every road, as pi_slip; the model's peak is put at the target, so the
+    # equivalent control is the torque the road holds there.
     "lambda_d": 0.12,
     "slip_peak": 0.12,
-    "model_at_target": True,  # see SmcDashParams.model_at_target: no cancellation of the tyre slope through the dead time
-    # Loop gain inside the layer K/phi = 20 rad/s: at the peak the wheel is an integrator, and the 35 ms
-    # dead time plus the ~10 ms valve lag cost 20 x 0.045 s = 52 deg there (the paper's K/phi is 200-1000 rad/s)
-    "bandwidth_radps": 20.0,
-    "integral_gain": 5.0,  # zero of the integral surface (36) a quarter of the crossover: the PI's phase lag stays < 15 deg
-    # The integral only has to trim a steady slip offset of a few hundredths (the loaded fronts read ~0.02
-    # low; the +-20 % model error is ~0.03 of slip at the target); 0.1 lets it do that but release the
-    # brake by slip 0.12 + 0.1 = 0.22, just past the dry peak (0.17): without the cap the first apply wound
-    # k_i int up to ~0.35, which held the brake on to slip ~0.4 and locked the fronts from 50 km/h on dry
-    "integral_limit": 0.1,
-    # (47) is an integrator of s with gain h^2/gamma, h ~ r F_N / (J x1) = 1313 / x1 [1/s]: gamma = 5 keeps
-    # its natural frequency h/sqrt(gamma) below ~30 rad/s (the dead-time limit) down to 20 km/h (x1 = 18.5 rad/s)
-    "gamma": 5.0,
-    "max_torque_nm": 3630.0,  # 150 bar master pressure x 24.2 N m/bar front caliper (the 2000 N m was Dash's motor)
-    "adapt_radius": True,  # the car measures omega only; its slip compares omega R with the estimated v_ref
+    "model_at_target": True,
+    "bandwidth_radps": 20.0,  # K / phi the dead time allows at the peak
+    "integral_gain": 5.0,  # zero of (36) a quarter of the crossover
+    "integral_limit": 0.1,  # trims a steady offset; releases the brake just past the dry peak
+    "gamma": 5.0,  # keeps the adaptation (47) below the dead-time limit down to 20 km/h
+    "max_torque_nm": 3630.0,  # 150 bar master pressure x 24.2 N m/bar front caliper
+    "adapt_radius": True,  # the car measures omega only
 }
 """``smc_dash``'s ``full_car`` preset: Dash's law on the hydraulic full car (each value's reason beside it)."""
 

@@ -19,7 +19,7 @@ reference speed is formed from the wheel speeds and its slope is limited; Kienck
 * v_ref may rise again (a wheel spinning up after a pressure dump shows it was too low), but only
   at a limited rate above the measured acceleration, so a single wheel-speed spike cannot lift it.
 
-Everything here is pure Python (no MuJoCo, no CAN; ARCHITECTURE.md). Units: SI.
+Everything here is pure Python (no MuJoCo, no CAN; docs/architecture.md). Units: SI.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from abs_mj.errors import ParameterError
+from abs_mj.validation import check_bool, check_range
 
 G_MPS2 = 9.81
 """Standard gravity [m/s^2], used to express plausibility limits in g."""
@@ -40,9 +41,7 @@ __all__ = ["G_MPS2", "ReferenceSpeedEstimator", "ReferenceSpeedParams", "Rolling
 
 
 def _check(owner: str, name: str, value: float, lo: float, hi: float) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-            math.isfinite(value) and lo <= value <= hi):
-        raise ParameterError(f"{owner}.{name}: must be a number in [{lo:g}, {hi:g}], got {value!r}")
+    check_range(owner, name, value, lo, hi)
 
 
 @dataclass(frozen=True)
@@ -50,23 +49,16 @@ class ReferenceSpeedParams:
     """Parameters of :class:`ReferenceSpeedEstimator` (SI units)."""
 
     max_decel_mps2: float = 1.3 * G_MPS2
-    """Plausibility limit of the vehicle's deceleration [m/s^2]: v_ref never falls faster. 1.3 g:
-    dry-asphalt peak friction is 1.17 (REFERENCE.md, Burckhardt table) plus aero drag and a margin;
-    production units use 1.2-1.4 g (Kiencke & Nielsen 2005 sec. 8.2 (check))."""
+    """Plausibility limit of the vehicle's deceleration [m/s^2]: v_ref never falls faster (dry
+    asphalt's peak friction 1.17 plus a margin; production units use 1.2-1.4 g)."""
     accel_margin_mps2: float = 0.05 * G_MPS2
-    """How much faster than the accelerometer says v_ref may fall when all wheels slip [m/s^2].
-    v_ref must never stay above the true speed (no wheel would then pull it down, and every wheel
-    would look slipping), so the slope errs on the falling side by a calibrated accelerometer's
-    offset (~0.02 g) plus a 3 % uphill grade (the sensor then under-reads the deceleration by
-    0.03 g). The cost is an under-estimate of 0.5 m/s per second of all-wheel slip, corrected at
-    the next wheel recovery (measured: 1.6 m/s at the end of a 3.5 s locked-wheel stop). A real
-    accelerometer also reads g sin(pitch) -- 0.3-0.7 m/s^2 more deceleration at this car's 2-4 deg
-    of dive -- which adds to the margin."""
+    """How much faster than the accelerometer says v_ref may fall when all wheels slip [m/s^2]:
+    v_ref must never stay above the true speed, so the slope errs on the falling side by a
+    sensor offset plus a road grade (docs/tuning.md, "Reference speed")."""
     max_rise_mps2: float = 0.5 * G_MPS2
     """How much faster than the accelerometer says v_ref may *rise* towards the fastest wheel
-    [m/s^2] (without an accelerometer: the absolute rise limit). 0.5 g closes a 1 m/s
-    under-estimate in ~0.2 s, the length of a wheel's recovery after a dump, while a one-sample
-    wheel-speed spike of 5 ms moves v_ref by only 0.025 m/s."""
+    [m/s^2] (without an accelerometer: the absolute rise limit): closes an under-estimate within
+    a wheel's recovery, while a one-sample wheel-speed spike moves v_ref little."""
     accel_filter_s: float = 0.02
     """Time constant of the first-order low-pass on the accelerometer [s]: removes the body's pitch
     and wheel-hop ripple (10-15 Hz) without lagging the ~0.3 s pedal apply noticeably."""
@@ -79,8 +71,7 @@ class ReferenceSpeedParams:
         _check(o, "accel_margin_mps2", self.accel_margin_mps2, 0.0, 10.0)
         _check(o, "max_rise_mps2", self.max_rise_mps2, 0.0, 30.0)
         _check(o, "accel_filter_s", self.accel_filter_s, 0.0, 1.0)
-        if not isinstance(self.use_accelerometer, bool):
-            raise ParameterError(f"{o}.use_accelerometer: must be true or false, got {self.use_accelerometer!r}")
+        check_bool(o, "use_accelerometer", self.use_accelerometer)
 
 
 class ReferenceSpeedEstimator:
@@ -197,12 +188,8 @@ class RollingRadiusAdaptation:
     k = v_ref / (omega R_nominal) is learnt from the first samples at which the wheel is clearly
     unbraked (wheel pressure below ``free_pressure_pa``, slip near zero), and frozen once braking
     begins. It is limited to +-``max_correction`` so a slipping wheel can never be taken for a
-    radius error. ``radius_m(nominal)`` returns k R_nominal [m].
-
-    Why it matters here: at free rolling omega R0 reads 5.7 % (front) and 4.0 % (rear) above the
-    true speed, because the plant rolls the wheel on its loaded radius (0.299 / 0.304 m at the
-    static loads) while the measurement carries the unloaded radius R0 = 0.316 m. Against the true
-    speed that would read as a slip of -0.057 -- a third of the slip the ABS controls.
+    radius error. ``radius_m(nominal)`` returns k R_nominal [m]. Why it matters here:
+    docs/tuning.md, "Reference speed".
     """
 
     def __init__(self, *, enabled: bool = True, free_pressure_pa: float = 1.0e5,

@@ -58,9 +58,7 @@ we are is said per line where the equation is used; summary):
 Not in the paper (our choices, each a parameter, defaults justified where they are defined):
 
 * the initial rule consequents theta(0) (``warm_start``: the ideal controller (51) at the rule
-  centres on a nominal road). With theta(0) = 0 and eta1 = 800 the adaptation needs 1-2 s to
-  build the ~500-700 N m the wheel needs (theta_dot = eta1 s xi with s ~ 0.2-1), i.e. 10-30 m
-  more braking distance than Li's Table 3, and the seeking runs blind meanwhile;
+  centres on a nominal road; with theta(0) = 0 the adaptation needs 1-2 s to build the torque);
 * E_hat(0) = 0; the seeking's initial reference slip (0.1) and e(0) = 0.05 (0 < e(0) < 2Y as
   the proof of sec. 3.1 assumes); bounds of the reference slip; a torque limit;
 * near standstill (v < ``min_speed_mps``) the wheel goes back to the driver (command None);
@@ -71,16 +69,12 @@ Not in the paper (our choices, each a parameter, defaults justified where they a
   measured vehicle speed instead (the quarter-car models have no accelerometer sensor, so the
   plant reports 0 acceleration there; the Li scenario files use "speed").
 
-On the full car (preset ``full_car``, picked by ``controller.preset = "auto"``; values and reasons
-at ``AFSMC_FULL_CAR`` / ``ESA_FULL_CAR`` / ``COSR_FULL_CAR``): the paper's values are for a quarter
-car whose brake follows the demand at once. Three general switches, off in the paper preset, adapt
-the AFSMC to a brake with dead time and pressure limits: ``anti_windup`` (conditional integration
-of (40), no adaptation (61) into a clipped demand), ``speed_scaled_error`` (the v-dependence of
-(51) that fixed rule consequents lack) and ``unscaled_release`` (that scaling only while the slip
-is below the reference: the wheel's divergence past the peak needs a torque cut per unit slip that
-does not shrink with v). The vehicle-level ``AbsCoordinator`` (rear select-low,
-yaw-moment build-up delay capping the high-mu front wheel's torque demand on split mu) runs on
-the four commands (``select_low_rear`` / ``yaw_moment_delay``; nothing on a quarter car).
+On the full car (preset ``full_car``, picked by ``controller.preset = "auto"``) three switches,
+off in the paper preset, adapt the AFSMC to a brake with dead time and pressure limits:
+``anti_windup``, ``speed_scaled_error`` and ``unscaled_release``. The vehicle-level coordinator
+(rear select-low, yaw-moment build-up delay capping the high-mu front torque demand) runs on the
+four commands (``controller.coordinator``; nothing on a quarter car). Why each full-car value:
+docs/tuning.md, "li2020".
 """
 
 from __future__ import annotations
@@ -88,10 +82,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from abs_mj.brakes import TorqueDemand
-from abs_mj.errors import ParameterError
-from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
-from abs_mj.controllers.rule_based import AbsCoordinator
+from abs_mj.controllers.base import register
+from abs_mj.controllers.coordinator import AbsCoordinator
+from abs_mj.interfaces import BrakeCommand, TorqueDemand, WheelMeasurement
+from abs_mj.validation import check_bool, check_choice, check_range
 
 __all__ = [
     "AFSMC_CENTRES",
@@ -182,12 +176,9 @@ def _sign(x: float) -> float:
 # ------------------------------------------------------------------------------------------------
 
 
-def _check(owner: str, name: str, value: object, lo: float, hi: float, *, lo_open: bool = False) -> None:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) \
-        and (value > lo if lo_open else value >= lo) and value <= hi
-    if not ok:
-        lb = "(" if lo_open else "["
-        raise ParameterError(f"controller.{name}: must be a number in {lb}{lo:g}, {hi:g}], got {value!r}")
+def _check(owner: str, name: str, value: object, lo: float, hi: float, *,
+           lo_open: bool = False) -> None:
+    check_range(owner, name, value, lo, hi, lo_open=lo_open)
 
 
 @dataclass(frozen=True)
@@ -221,8 +212,7 @@ class AfsmcParams:
     """Initial consequents theta_i(0) = the ideal controller (51) at the rule centres (s = e = c_i,
     lambda_d_dot = 0) on a nominal road: theta_i(0) = G_n^-1 (-F_n + Psi(c_i) c_i), with F_n, G_n
     of eq. (10)-(11) at mu = init_mu, v = init_speed_mps, lambda = init_slip and Li's m, J, R, g.
-    The paper gives no initial values; False starts from theta = 0, which with eta1 = 800 needs
-    ~1-2 s to build the brake torque (see the module docstring)."""
+    The paper gives no initial values; False starts from theta = 0."""
     init_mu: float = 0.4
     """Nominal friction coefficient of the warm start (a mid road: wet cobble peaks at 0.38, Li's
     defined road at 0.6)."""
@@ -252,25 +242,13 @@ class AfsmcParams:
     ``max_torque_nm``) and they would push it further into the clip. Off by default (Li)."""
     speed_scaled_error: bool = False
     """Track the speed-scaled slip error e = (v / v_n) (lambda_d - lambda), v_n = ``init_speed_mps``
-    (not in the paper). By (11) the slip answers a torque change with the gain G_p = R / (J v),
-    and the ideal controller (51) multiplies by 1 / G_p ~ v; rule consequents fixed at v_n cannot,
-    so at low speed the loop gain grows as 1 / v. Scaling e by v / v_n gives the fuzzy map the
-    speed dependence of (51) (the slip speed v_w* - v_w = v (lambda - lambda_d) is what a torque
-    moves at a speed-independent rate). Off by default (Li's (38))."""
+    (not in the paper): gives the fuzzy map the speed dependence 1 / G_p ~ v of the ideal
+    controller (51), which fixed rule consequents lack. Off by default (Li's (38))."""
     unscaled_release: bool = False
     """With ``speed_scaled_error``: scale only a positive error (slip below the reference, torque
-    building) and leave e = lambda_d - lambda < 0 as Li's (38) (not in the paper). Below the
-    reference the tyre is on the stable side of its curve and the 1 / v of (11) is all that
-    changes with speed; past it the slip runs towards and beyond the friction peak, where
-    lambda_dot = R (T - R F_x(lambda)) / (J v) diverges at R^2 |dF_x/dlambda| / (J v): catching it
-    takes a torque cut per unit slip excess of at least R |dF_x/dlambda|, whatever the speed, and
-    the scaled error gives only (v / v_n) of it (0.46 at 50 km/h, 0.14 at 15 km/h). Off by default."""
-    select_low_rear: bool = True
-    """Vehicle level (full car only, ``controllers.rule_based.AbsCoordinator``): both rear wheels get
-    the lower of the two rear torque demands. Nothing on a quarter car."""
-    yaw_moment_delay: bool = True
-    """Vehicle level (full car only): yaw-moment build-up delay (GMA) caps the high-mu front wheel's
-    torque demand on split mu. Nothing on a quarter car."""
+    building) and leave e = lambda_d - lambda < 0 as Li's (38) (not in the paper): past the
+    reference the wheel diverges at R^2 |dF_x/dlambda| / (J v), and the torque cut per unit slip
+    that stops it does not shrink with v. Off by default."""
 
     def __post_init__(self) -> None:
         o = type(self).__name__
@@ -280,8 +258,7 @@ class AfsmcParams:
         _check(o, "eta2", self.eta2, 0.0, 1e9)
         _check(o, "alpha", self.alpha, 0.0, 1e6)
         _check(o, "beta", self.beta, 0.0, 1e6)
-        if not isinstance(self.warm_start, bool):
-            raise ParameterError(f"controller.warm_start: must be true or false, got {self.warm_start!r}")
+        check_bool(o, "warm_start", self.warm_start)
         _check(o, "init_mu", self.init_mu, 0.0, 3.0)
         _check(o, "init_speed_mps", self.init_speed_mps, 0.0, 100.0, lo_open=True)
         _check(o, "init_slip", self.init_slip, 0.0, 1.0)
@@ -289,13 +266,9 @@ class AfsmcParams:
         _check(o, "inertia_kgm2", self.inertia_kgm2, 0.0, 100.0, lo_open=True)
         _check(o, "max_torque_nm", self.max_torque_nm, 0.0, 1e5, lo_open=True)
         _check(o, "min_speed_mps", self.min_speed_mps, 0.0, 30.0)
-        for name in ("anti_windup", "speed_scaled_error", "unscaled_release", "select_low_rear",
-                     "yaw_moment_delay"):
-            if not isinstance(getattr(self, name), bool):
-                raise ParameterError(f"controller.{name}: must be true or false, got {getattr(self, name)!r}")
-        if self.decel_source not in DECEL_SOURCES:
-            raise ParameterError(f"controller.decel_source: must be one of {', '.join(DECEL_SOURCES)}, "
-                                 f"got {self.decel_source!r}")
+        for name in ("anti_windup", "speed_scaled_error", "unscaled_release"):
+            check_bool(o, name, getattr(self, name))
+        check_choice(o, "decel_source", self.decel_source, DECEL_SOURCES)
 
 
 def initial_consequents(p: AfsmcParams) -> tuple[float, ...]:
@@ -334,12 +307,10 @@ class EsaAfsmcParams(AfsmcParams):
     """Y of (23): spacing of the sliding surfaces of e. Li sec. 3.1: Y = 0.1."""
     rho: float = 0.5
     """rho = dg/dt of (21)-(22) [1/s]: the rate at which the sought friction rises while sliding.
-    Illegible in the paper. Near the peak dmu/dlambda ~ 0, so by (37) e_dot ~ -rho there:
-    indicator 1 (|e_dot| < 1 "when mu reached its extreme value") needs rho < 1, and the
-    sliding condition (24) |dmu/dlambda| > rho / k must hold on the rising part of both roads
-    (initial slopes 3 and 13.5). rho = 1 (the value the text's "0 < k dmu/dlambda < 1" example
-    suggests) puts |e_dot| exactly on the threshold at the peak and the seeking never stops on this
-    plant; we take rho = 0.5 (Table 1 lists an unnamed constant 1 that may be rho; unsure)."""
+    Illegible in the paper. Near the peak e_dot ~ -rho (37), so indicator 1 (|e_dot| < 1) needs
+    rho < 1, and the sliding condition (24) |dmu/dlambda| > rho / k must hold on the rising part
+    of both roads; rho = 1 puts |e_dot| exactly on the threshold at the peak (unsure; see
+    docs/tuning.md)."""
     slip_ref0: float = 0.1
     """Initial reference slip of the seeking (not given by the paper)."""
     e0: float = 0.05
@@ -382,8 +353,7 @@ class MsmesAfsmcParams(EsaAfsmcParams):
         _check(o, "stop_edot", self.stop_edot, 0.0, 1e6)
         _check(o, "stop_time_s", self.stop_time_s, 0.0, 100.0)
         _check(o, "restart_edot", self.restart_edot, self.stop_edot, 1e6)
-        if self.stop_rule not in STOP_RULES:
-            raise ParameterError(f"controller.stop_rule: must be one of {', '.join(STOP_RULES)}, got {self.stop_rule!r}")
+        check_choice(o, "stop_rule", self.stop_rule, STOP_RULES)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -571,73 +541,30 @@ class Msmes(SlidingModeEsa):
 # The three registered controllers
 # ------------------------------------------------------------------------------------------------
 
-# Full-car preset (``controller.preset = "full_car"``, what ``auto`` picks on the full car): the
-# paper's values are for Li's quarter car (m = 400 kg, J = 1 kg m^2) with an ideal hydraulic valve
-# (no dead time, constant master pressure) plus a regenerative brake; this project's full car has a
-# 1500 kg body on four wheels, a 35 ms command dead time (Mauer 1995), the pedal's 0.25 s pressure
-# ramp and a rear proportioning valve.  Each value and why:
+# Full-car presets (``controller.preset = "full_car"``): the paper's values are for Li's quarter
+# car with an ideal valve; the full car has four wheels, a 35 ms dead time, a pedal ramp and a
+# rear proportioning valve. Why each value: docs/tuning.md, "li2020".
 AFSMC_FULL_CAR: dict[str, object] = {
-    # Li's m is the mass one wheel carries (Table 1: 400 kg); the full car puts 1500 kg on four
-    # wheels.  Only the warm start uses it (hold torque of theta(0): 451 instead of 481 N m).
-    "mass_kg": 375.0,
-    # theta_dot = eta1 s xi (61) is a torque rate.  Li's wheel needs at most ~0.7 kN m (mu* 0.6 x
-    # 400 kg x g x 0.3 m); the full car's front wheel ~2.1 kN m on dry asphalt (F_z ~6 kN at 1 g
-    # with load transfer, mu 1.17, R 0.3 m): 3 times Li's, so 3 x 800 reaches it in Li's time.
-    # (800: 53.5 m on dry asphalt, 137 m on mu_jump_high_to_low: the consequents lag the car.)
-    "eta1": 2400.0,
-    # Sliding rate of (52), e_dot = -Psi e with Psi in [beta/2, beta]: Li's 20 1/s (50 ms) is as
-    # fast as this brake's 35 ms dead time plus valve build-up: the loop's crossover (J v / R x Psi
-    # N m per unit slip against the wheel's R / (J v): Psi = 10-20 rad/s) costs 30-60 deg of phase
-    # to the ~45 ms of delay, and the first cycle on dry asphalt overshoots into lock (0.14 s).
-    # 10 1/s halves it (15-30 deg).  It also halves the spread of theta(0) (eq. (51)).
-    "beta": 10.0,
-    # E_hat sgn(s) (62) is a relay: it produces a sliding motion only with an actuator that follows
-    # the sign of s at once.  Behind 35 ms it is a limit cycle of amplitude E_hat, and (63) only
-    # ever increases E_hat: 150 N m at the end of the 17 s snow stop, 60 % of the ~250 N m that
-    # locks a front wheel on snow (and more than ice's ~70 N m).  The fuzzy part alone tracks
-    # (eta2 = 200: 216 m on snow, 104 m on mu_jump_high_to_low against 210 m and 94 m).
-    "eta2": 0.0,
-    # The brake cannot follow the demand (dead time, pedal ramp, master-pressure and proportioning
-    # limits): without it the integral of (40) winds up to s ~ 1.3 while the pressure builds and
-    # carries the wheel into lock (COSR at 0.12 with Li's other values: 0.2 s on dry asphalt),
-    # and to s ~ -0.3 while the demand is clipped at 0, which then holds the brake off for
-    # seconds (without it, the rest of this preset: 62 m on mu_jump_low_to_high, 103 m on split mu).
-    "anti_windup": True,
-    # (51)'s 1 / G_p = J v / R: a fixed fuzzy map has 5x the loop gain at 20 km/h that it has at
-    # 100 km/h (without it: 1.0 s of lock on snow, 0.05 s on wet asphalt).
-    "speed_scaled_error": True,
-    # ...but only while the slip is below the reference.  Past it the wheel diverges at
-    # R^2 |dF_x/dlambda| / (J v), and the torque cut per unit slip excess that stops it does not
-    # shrink with v.  From 50 km/h on wet asphalt the first build (torque ~1.35 kN m, s ~0.44)
-    # reaches the reference at 21 km/h, where v / v_n = 0.2 let the error move s by only -0.15
-    # while the slip ran from 0.12 to 1 (0.16 s of lock above 15 km/h, esa/msmes 0.06 s).
-    "unscaled_release": True,
+    "mass_kg": 375.0,  # the mass one wheel of the full car carries (warm start only)
+    "eta1": 2400.0,  # the front wheel needs ~3 times Li's torque: 3 x 800 reaches it in Li's time
+    "beta": 10.0,  # half Li's sliding rate: the dead time costs less phase at the crossover
+    "eta2": 0.0,  # the relay (62) behind the dead time is a limit cycle that (63) only grows
+    "anti_windup": True,  # the brake cannot follow the demand
+    "speed_scaled_error": True,  # (51)'s 1 / G_p = J v / R, which fixed consequents lack
+    "unscaled_release": True,  # past the reference the cut needed does not shrink with v
 }
 ESA_FULL_CAR: dict[str, object] = {
     **AFSMC_FULL_CAR,
-    # The seeking (23) assumes the AFSMC holds lambda = lambda_d, i.e. the reference moves slower
-    # than the slip loop.  k = 1 1/s moves lambda_d by 0.1 in 0.1 s, faster than this car's slip
-    # loop (0.1-0.2 s) and its 0.25 s pedal ramp: the rising mu of the pressure build-up drove
-    # lambda_d to 0.6-0.9 while the wheel was at 0.05.  k = 0.2 1/s, rho = 0.1 1/s keeps Li's
-    # rho / k = 0.5 of the sliding condition (24) (k = 1, rho = 0.5: 278 m on snow, lock on dry).
+    # The reference must move slower than the slip loop; rho / k = 0.5 stays as Li's (24).
     "k": 0.2,
     "rho": 0.1,
-    # Search range: the Burckhardt peaks of the project's surfaces lie at slip 0.06-0.17 (REFERENCE.md;
-    # only dry cobblestone peaks at 0.40), so [0.05, 0.2] holds every peak of the test matrix.
-    # Li's 0.02 lets the first overshoot on snow walk lambda_d down to where the tyre carries
-    # almost nothing, and the slow small-error tracking there never climbs back (mass_kg 400:
-    # 59.6 m on mu_jump_low_to_high against 34.6 m with 0.05); above 0.2 every tyre is past its
-    # peak and loses side force (0.95: 0.16 s of rear lock on split mu against 0.03 s).
+    # The search range holds every peak of the project's surfaces (slip 0.06-0.17).
     "slip_ref_min": 0.05,
     "slip_ref_max": 0.2,
 }
 COSR_FULL_CAR: dict[str, object] = {
     **AFSMC_FULL_CAR,
-    # Li's constant 0.2 sits below the peaks of Li's roads (0.4 on the defined road); this project's
-    # surfaces peak at 0.06-0.17, so 0.2 is past the peak of every one of them (measured: 0.1 s of
-    # lock after the snow -> wet jump and on split mu).  0.12 is the fixed target that serves them
-    # all (>= 97.9 % of peak friction on every surface but dry cobblestone; see
-    # controllers.slip.PiSlipParams.target_slip, the same choice for the PI).
+    # Li's 0.2 is past the peak of every surface here; 0.12 is pi_slip's fixed target.
     "slip_ref": 0.12,
 }
 

@@ -67,11 +67,12 @@ from enum import IntEnum
 
 import numpy as np
 
-from abs_mj.brakes import TorqueDemand
-from abs_mj.errors import ParameterError
-from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
+from abs_mj.controllers.base import register
+from abs_mj.controllers.coordinator import AbsCoordinator
 from abs_mj.controllers.estimator import RollingRadiusAdaptation
-from abs_mj.controllers.rule_based import AbsCoordinator
+from abs_mj.errors import ParameterError
+from abs_mj.interfaces import BrakeCommand, TorqueDemand, WheelMeasurement
+from abs_mj.validation import check_bool, check_choice, check_int, check_range
 
 __all__ = [
     "CLASSES",
@@ -264,15 +265,8 @@ class SlipPredictor:
       extrapolated ``horizon`` samples past the newest: lambda_p = mean + b ((window - 1) / 2 +
       horizon).
 
-    Why the default: on this plant every step of the 7-level actuator (up to 1250 N m at once)
-    makes the measured slip jump by 5-10 % within one or two samples (the wheel decelerates before
-    the tyre force has built up, and the wheel carrier swings on its fore-aft compliance K_L).
-    With the least-squares slope (5 or 9 samples) extrapolated by the full 35 ms, the prediction
-    reads each jump as a wheel running into lock, no dry rule fires, and the controller cycles
-    0 <-> 1250 N m even on the smooth road of Fig. 12 (measured: 86.6 m and 92.1 m instead of
-    57.1 m), which Mauer's Fig. 12 ("near-optimal braking after an initial small oscillation")
-    rules out. The average difference keeps Mauer's nine samples and his full 35 ms horizon and
-    does not cycle there. The choice was made on the smooth road, not on the rough comparison road.
+    The default does not cycle on the smooth road of Fig. 12, where the least-squares slope does
+    (docs/tuning.md, "mauer1995").
     With fewer samples than the window (start of braking) the average uses what it has.
     """
 
@@ -487,20 +481,16 @@ class _SlipSensor:
 
 
 def _check(owner: str, name: str, value: object, lo: float, hi: float) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-            math.isfinite(value) and lo <= value <= hi):
-        raise ParameterError(f"{owner}.{name}: must be a number in [{lo:g}, {hi:g}], got {value!r}")
+    check_range(owner, name, value, lo, hi)
 
 
 def _check_int(owner: str, name: str, value: object, lo: int, hi: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ParameterError(f"{owner}.{name}: must be an integer in [{lo}, {hi}], got {value!r}")
+    check_int(owner, name, value, lo, hi)
 
 
 def _check_bools(owner: str, obj: object, names: tuple[str, ...]) -> None:
     for nm in names:
-        if not isinstance(getattr(obj, nm), bool):
-            raise ParameterError(f"{owner}.{nm}: must be true or false, got {getattr(obj, nm)!r}")
+        check_bool(owner, nm, getattr(obj, nm))
 
 
 # --------------------------------------------------------------------------------------------
@@ -579,12 +569,6 @@ class FuzzyMauerParams:
     """As ``dry_torque_scale`` in the WET state."""
     ice_torque_scale: float = 1.0
     """As ``dry_torque_scale`` in the ICE and BLOCKAGE states (blockage ends in ICE)."""
-    select_low_rear: bool = True
-    """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the torque
-    demands. Nothing on a quarter car (one wheel)."""
-    yaw_moment_delay: bool = True
-    """Vehicle level: cap the high-mu front wheel's torque demand on split mu (GMA, through the brake
-    calibration). Nothing on a quarter car."""
 
     def __post_init__(self) -> None:
         o = "FuzzyMauerParams"
@@ -597,17 +581,14 @@ class FuzzyMauerParams:
         _check_int(o, "transition_samples", self.transition_samples, 0, 1000)
         _check(o, "prediction_horizon_s", self.prediction_horizon_s, 0.0, 1.0)
         _check_int(o, "prediction_window", self.prediction_window, 2, 1000)
-        if self.prediction_method not in ("least_squares", "average_difference"):
-            raise ParameterError(f"{o}.prediction_method: must be 'least_squares' or 'average_difference', "
-                                 f"got {self.prediction_method!r}")
-        if self.gliss_signal not in ("average", "measured"):
-            raise ParameterError(f"{o}.gliss_signal: must be 'average' or 'measured', got {self.gliss_signal!r}")
+        check_choice(o, "prediction_method", self.prediction_method,
+                     ("least_squares", "average_difference"))
+        check_choice(o, "gliss_signal", self.gliss_signal, ("average", "measured"))
         for nm in ("blockage_slip_dry", "blockage_slip_wet", "blockage_slip_ice", "recovery_slip",
                    "dry_slip_max", "wet_slip_max"):
             _check(o, nm, getattr(self, nm), 0.0, 1.0)
         _check(o, "moderate_torque", self.moderate_torque, 0.0, UNIVERSE_MAX)
-        if self.initial_state not in ("dry", "wet", "ice"):
-            raise ParameterError(f"{o}.initial_state: must be one of 'dry', 'wet', 'ice', got {self.initial_state!r}")
+        check_choice(o, "initial_state", self.initial_state, ("dry", "wet", "ice"))
         _check(o, "off_speed_mps", self.off_speed_mps, 0.0, 50.0)
         _check(o, "noise_amplitude", self.noise_amplitude, 0.0, 0.5)
         _check_int(o, "noise_seed", self.noise_seed, 0, 2**63 - 1)
@@ -615,15 +596,12 @@ class FuzzyMauerParams:
         _check(o, "engage_slip", self.engage_slip, 0.0, 1.0)
         for nm in ("dry_torque_scale", "wet_torque_scale", "ice_torque_scale"):
             _check(o, nm, getattr(self, nm), 0.01, 100.0)
-        _check_bools(o, self, ("adapt_radius", "select_low_rear", "yaw_moment_delay"))
+        _check_bools(o, self, ("adapt_radius",))
 
 
 FUZZY_MAUER_FULL_CAR: dict[str, object] = {
-    # Slip classes: Mauer's thresholds sit on his tyre's peaks (dry optimum ~8 %, ice 2 %); this
-    # project's Burckhardt curves peak at 17 % (dry asphalt), 13 % (wet) and 6 % (snow), about twice
-    # as far out, and the full car's measured slip swings +-4 % with the wheel carrier's fore-aft
-    # compliance. So every slip value is doubled: VLARGE (class range 10) at 20 % slip, LARGE (the
-    # dry working point) at 16 %, ZS (ice) at 4 %; inputs clipped at 30 % instead of 15 %.
+    # Every slip value doubled: this project's tyres peak about twice as far out as Mauer's, and
+    # the full car's measured slip swings with the wheel carrier's compliance.
     "slip_full_scale": 0.20,
     "slip_input_max": 0.30,
     "blockage_slip_dry": 0.28,  # 2 x Mauer's 14 %
@@ -632,30 +610,15 @@ FUZZY_MAUER_FULL_CAR: dict[str, object] = {
     "recovery_slip": 0.08,      # 2 x 4 %
     "dry_slip_max": 0.04,       # 2 x 2 %
     "wet_slip_max": 0.08,       # 2 x 4 %
-    # Torque scale of a rear wheel: "10 represents the maximum available braking torque" (sec. IV),
-    # 1500 N m on Mauer's one wheel and kept for the front wheels. A rear wheel carries about a third
-    # of a front wheel's load in a ~0.9 g stop (models/car.xml: ~1.85 kN vs ~5.5 kN dynamic), so its
-    # available torque is ~1/3: 500 N m (the rear brake's 66 bar proportioned limit, 9.5 N m/bar,
-    # caps it at 627 N m anyway).
+    # A rear wheel has about a third of a front wheel's load, so about a third of its torque.
     "rear_max_torque_nm": 500.0,
-    # Hand the wheel to the unit only once it slips (production practice): then the coordinator's
-    # split-mu detection (GMA) sees the low-mu wheel enter control first. 4 % = half of Mauer's dry
-    # 8 % optimum: the 35 ms dead time lets the pedal add ~20 bar after the decision.
+    # Hand the wheel to the unit only once it slips (production practice): then GMA sees the
+    # low-mu wheel enter control first.
     "engage_slip": 0.04,
-    # Torque scale in the ICE (and BLOCKAGE) state: "10 represents the maximum available braking
-    # torque" (sec. IV), and on the road the logic has identified as ice/snow much less is
-    # available. A front wheel on snow carries ~0.19 x ~4.6 kN x 0.3 m = ~260 N m. On 1500 N m the
-    # ice rules' probe (SMALL, 4/10) is the 500 N m level, ~1.9x that; the excess runs the slip up at
-    # r dT / (J v) per second, ~8x per dead time faster at 18 km/h than at 100 km/h, and the wheel
-    # locked within one 35 ms dead time at the end of the 50/80/130 km/h snow stops. x 0.75
-    # (1125 N m, levels of 187.5 N m) makes the working level (ZS) 187.5 N m and the probe 375 N m
-    # (~1.4x the snow peak). Not lower: the ICE -> DRY test ("moderate torque", 3/10 of the scale,
-    # with low slip) must stay above what snow carries, else the probe reads snow as dry (x 0.6:
-    # 270 N m, snow then cycled DRY -> BLOCKAGE and locked). DRY and WET keep Mauer's scale: on the
-    # full car the dry rules' 1250 N m level is the wet-asphalt peak, and the ice probe cannot tell
-    # wet from dry (both < 4 % slip at 375 N m), so a larger dry scale over-brakes wet roads.
+    # Much less torque is available on the road the logic has identified as ice/snow.
     "ice_torque_scale": 0.75,
 }
+"""``fuzzy_mauer``'s ``full_car`` preset (why each value: docs/tuning.md, "mauer1995")."""
 
 
 @register("fuzzy_mauer",
@@ -760,17 +723,11 @@ class MauerPiParams:
     Mauer gives no numbers: "Gain and integrating time constant of the PI controller were selected
     such that excessive output signal oscillations were avoided, while preserving rapid controller
     response to changes of road condition" [sure]; the plant is the same quarter car with the
-    quantising actuator [sure]. Ours: reference slip 8 % (the dry-road optimum Mauer's tyre has,
-    sec. II [likely: the PI has one reference and the paper names no other]); Kp and Ti chosen as
-    the shortest stop of a 5 x 5 grid (Kp 500, 1000, 2000, 4000, 8000 N m per unit slip; Ti 0.01,
-    0.02, 0.05, 0.1, 0.2 s) on the *smooth* road of Fig. 12 (mauer1995_fig12_smooth_ice with this
-    controller), not on the rough comparison road: Kp = 4000, Ti = 0.1 s stop in 53.9 m there; the
-    neighbours range 54.8-60.9 m and a cautious tuning (Kp <= 1000, Ti >= 0.1 s) 68-85 m
-    (``scenarios.papers.mauer1995.pi_tuning_grid``; tests/test_mauer1995.py checks the
-    neighbourhood). The integrator starts at the full torque (the driver's full pedal, bumpless
-    take-over) and is held inside [0, max] (anti-windup by clamping); the output is continuous, the
-    actuator quantises it. The reproduction's primary PI is the project's ``pi_slip`` in Mauer's
-    set-up; this one is reported beside it.
+    quantising actuator [sure]. Ours: reference slip 8 % (the dry-road optimum of Mauer's tyre,
+    sec. II [likely]); Kp and Ti are the shortest stop of a 5 x 5 grid on the smooth road of
+    Fig. 12 (``scenarios.papers.mauer1995.pi_tuning_grid``; docs/tuning.md). The integrator starts
+    at the full torque (bumpless take-over) and is held inside [0, max] (anti-windup by clamping);
+    the output is continuous, the actuator quantises it.
     """
 
     period_s: float = 0.005
@@ -802,12 +759,6 @@ class MauerPiParams:
     """As ``front_torque_per_bar_nm`` for a rear wheel (brakes.default_rear_axle: 9.5)."""
     windup_margin_bar: float = 20.0
     """How far the demand may lead the measured wheel pressure [bar] (with a calibration only)."""
-    select_low_rear: bool = True
-    """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the torque
-    demands. Nothing on a quarter car (one wheel)."""
-    yaw_moment_delay: bool = True
-    """Vehicle level: cap the high-mu front wheel's torque demand on split mu (GMA, through the brake
-    calibration). Nothing on a quarter car."""
 
     def __post_init__(self) -> None:
         o = "MauerPiParams"
@@ -823,36 +774,20 @@ class MauerPiParams:
         _check(o, "front_torque_per_bar_nm", self.front_torque_per_bar_nm, 0.0, 1e4)
         _check(o, "rear_torque_per_bar_nm", self.rear_torque_per_bar_nm, 0.0, 1e4)
         _check(o, "windup_margin_bar", self.windup_margin_bar, 0.0, 1e3)
-        _check_bools(o, self, ("adapt_radius", "select_low_rear", "yaw_moment_delay"))
+        _check_bools(o, self, ("adapt_radius",))
 
 
 MAUER_PI_FULL_CAR: dict[str, object] = {
-    # Loop gain. The slip of a wheel at the friction peak integrates the torque error:
-    # d(lambda)/dt = r dT / (J v), r 0.3 m, J 1.0 kg m^2 (models/car.xml). Mauer's Kp 4000 N m per
-    # unit slip puts the crossover at 4000 x 0.3 / 25 = 48 rad/s at 90 km/h, where the 35 ms dead
-    # time alone costs 96 deg of phase: on the hydraulic car (valve rate limits on top) it cycled
-    # the front wheels between 0 and full pressure and locked them on snow. Kp 1000 puts the
-    # crossover at 12 rad/s (~24 deg of dead-time phase). Ti stays Mauer's grid value 0.1 s.
-    "kp_nm": 1000.0,
-    # Output range: Mauer's actuator stops at 1500 N m, the full car's front brake reaches
-    # 150 bar x 24.2 N m/bar = 3630 N m (brakes.PedalParams, default_front_axle); 1500 N m (62 bar)
-    # is below the ~88 bar a front wheel needs at the dry-asphalt peak.
-    "max_torque_nm": 3630.0,
-    # The unit knows its brake calibration (Li eq. (18): 24.2 / 9.5 N m/bar, front / rear discs of
-    # abs_mj.brakes) and reads the wheel-cylinder pressure: the integral starts at the full pedal
-    # (Mauer's bumpless take-over) but may lead the torque now in the wheel by only 20 bar, what the
-    # inlet valve adds in one dead time. Without it the integral held 1500 N m while the wheel ran
-    # into lock, and the first cycle locked the front wheels for 0.1 s on snow.
+    "kp_nm": 1000.0,  # Mauer's 4000 puts the crossover where the dead time costs 96 deg of phase
+    "max_torque_nm": 3630.0,  # the front brake's 150 bar x 24.2 N m/bar, not Mauer's 1500 N m
+    # The unit knows its brake calibration (Li eq. (18)) and reads the wheel-cylinder pressure:
+    # the integral may lead the torque now in the wheel by only windup_margin_bar.
     "front_torque_per_bar_nm": 24.2,
     "rear_torque_per_bar_nm": 9.5,
-    # Hand the wheel to the unit only once it slips (production practice, and what lets the
-    # coordinator's split-mu detection see the low-mu wheel enter control first): half the 8 %
-    # reference, since the 35 ms dead time lets the pedal add ~20 bar after the decision.
-    "engage_slip": 0.04,
-    # A fixed gain on slip makes the loop faster as 1/v (crossover 120 rad/s at 2.5 m/s, unstable):
-    # below 2.5 m/s (9 km/h, as pi_slip) the driver brakes through.
-    "off_speed_mps": 2.5,
+    "engage_slip": 0.04,  # hand the wheel over once it slips: half the 8 % reference
+    "off_speed_mps": 2.5,  # a fixed gain on slip speeds the loop up as 1 / v
 }
+"""``mauer_pi``'s ``full_car`` preset (why each value: docs/tuning.md, "mauer1995")."""
 
 
 @register("mauer_pi",

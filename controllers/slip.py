@@ -3,44 +3,35 @@ constant-slip bang-bang tracker, and the oracle reference bound.
 
 All three regulate the longitudinal slip lambda = (v_ref - omega R) / v_ref of their wheel to a
 target. They stay out of the way (command None: the driver's pressure) until the wheel shows
-incipient lock, and hand the wheel back to the driver below ``off_speed_mps`` as production units
-do near standstill.
+incipient lock, and hand the wheel back to the driver below ``off_speed_mps``.
 
-Why the PI works on the *speed-scaled* slip error e_v = v_ref (lambda - lambda*) = v_w* - v_w
-[m/s] rather than on lambda itself: the wheel's slip dynamics scale with 1 / v_ref (a torque step
-moves the wheel's circumferential speed at a rate independent of v_ref, so it moves the slip
-v_ref times slower at high speed), so fixed gains on lambda would be sluggish at 100 km/h and
-unstable near standstill. Gains on e_v give one loop gain across the stop (gain scheduling by
-speed, as in Kiencke & Nielsen 2005 sec. 8 (check)).
+The PI works on the speed-scaled slip error e_v = v_ref (lambda - lambda*) = v_w* - v_w [m/s]
+rather than on lambda: the wheel's slip dynamics scale with 1 / v_ref, so gains on e_v give one
+loop gain across the stop (gain scheduling by speed, Kiencke & Nielsen 2005 sec. 8). How the
+default gains were found: docs/tuning.md, "Slip controllers".
 
-Loop gain (default tuning). The plant gain changes by two orders of magnitude along the
-mu-slip curve. At the friction peak the tyre force no longer changes with slip and the wheel is
-an integrator from brake torque to circumferential speed: 1 bar on the front brake (24.2 N m/bar,
-brakes.default_front_axle) changes d(omega R)/dt by 24.2 r / J = 7.3 m/s^2 (r 0.3 m, J 1 kg m^2,
-models/car.xml); a 10 rad/s crossover behind the 35 ms dead time (Mauer 1995) would ask for
-Kp = 1.4 bar per m/s. Past the peak the wheel is unstable (dry asphalt at slip 0.3: a pole near
-10 rad/s), so Kp is doubled to 3. On the stable branch, by contrast, the tyre holds the wheel within
-milliseconds and a bar moves the slip speed by only ~0.01 m/s at 25 m/s, so there the integral
-action does the work: Ti = 0.03 s. The peak-only design (Kp 1.4, Ti 0.4 s) left the front wheels at
-slip 0.04 for the whole dry stop (51.9 m, no better than locked wheels); the default stops in
-39.7 m. The rear brake has 9.5 N m/bar, 2.5 times less, so its gains are 2.5 times larger
-(``rear_gain_factor``).
-
-Pure Python; no MuJoCo, no CAN (ARCHITECTURE.md). SI units, bar only in parameter names.
+Pure Python; no MuJoCo, no CAN (docs/architecture.md). SI units, bar only in parameter names.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import Any
 
-import math
-from dataclasses import dataclass, fields
-
-from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
-from abs_mj.errors import ParameterError
-from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
+from abs_mj.controllers.base import register
+from abs_mj.controllers.coordinator import AbsCoordinator, periods
 from abs_mj.controllers.estimator import G_MPS2, RollingRadiusAdaptation
-from abs_mj.controllers.rule_based import AbsCoordinator, _periods
+from abs_mj.errors import ParameterError
+from abs_mj.interfaces import (
+    BrakeCommand,
+    PressureDemand,
+    TorqueDemand,
+    ValveCommand,
+    ValveMode,
+    WheelMeasurement,
+)
+from abs_mj.validation import check_bool, check_choice, check_range
 
 __all__ = ["ConstantSlip", "ConstantSlipParams", "OracleParams", "OracleSlip", "PiSlip", "PiSlipParams"]
 
@@ -51,17 +42,10 @@ _HOLD = ValveCommand(ValveMode.HOLD)
 _DECREASE = ValveCommand(ValveMode.DECREASE)
 
 
-def _check_fields(obj: object, ranges: dict[str, tuple[float, float]]) -> None:
+def _check_ranges(obj: object, ranges: dict[str, tuple[float, float]]) -> None:
     owner = type(obj).__name__
-    for f in fields(obj):  # type: ignore[arg-type]
-        v = getattr(obj, f.name)
-        if f.name in ranges:
-            lo, hi = ranges[f.name]
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and lo <= v <= hi):
-                raise ParameterError(f"{owner}.{f.name}: must be a number in [{lo:g}, {hi:g}], got {v!r}")
-        elif f.type in (bool, "bool"):
-            if not isinstance(v, bool):
-                raise ParameterError(f"{owner}.{f.name}: must be true or false, got {v!r}")
+    for name, (lo, hi) in ranges.items():
+        check_range(owner, name, getattr(obj, name), lo, hi)
 
 
 class _SlipSensing:
@@ -134,33 +118,18 @@ class PiSlipParams:
     period_s: float = 0.005
     """Sample period [s]. Mauer 1995: 'Sampling Time = 5 ms'."""
     target_slip: float = 0.12
-    """lambda* [-]. A fixed target must serve every road (REFERENCE.md peaks: dry asphalt 0.17,
-    wet 0.13, concrete 0.16, snow 0.06, wet cobble 0.14) and must leave room for the regulation
-    error behind a 35 ms dead time, which ends up *past* the peak where a wheel is unstable and
-    loses side force. At 0.12 the Burckhardt curves give 97.9 % of peak friction on dry asphalt,
-    98.6 % on concrete, 98.3 % on snow and >= 99.7 % on wet asphalt and wet cobble (0.15 gains
-    2 % on dry but sits on the far side of the wet and snow peaks); only dry cobblestone (peak
-    0.40) loses more (66 %). The measured slip of this plant reads ~0.02 low on the loaded front
-    wheels (rolling radius, see RollingRadiusAdaptation), so 0.12 holds them near 0.14. Mauer's fuzzy rules aim at
-    7.5-10 % on his dry curve."""
+    """lambda* [-]: one fixed target for every road, left of most peaks (dry asphalt 0.17, wet
+    0.13, snow 0.06) with room for the regulation error behind the dead time."""
     min_error_speed_mps: float = 0.0
-    """The slip error is scaled by max(v_ref, this) [m/s]; 0: the paper's e_v = v_ref (lambda - lambda*)
-    at every speed. With e_v the PI's authority over a wheel running into lock shrinks with speed
-    (a locked wheel at v gives e_v = v), while the pressure drop that recovers a wheel past the peak
-    does not, and the wheel's unstable pole past the peak grows as 1 / v. A floor keeps the gains
-    of that speed on the slip below it (full-car preset)."""
+    """The slip error is scaled by max(v_ref, this) [m/s]; 0: the paper's e_v = v_ref (lambda -
+    lambda*) at every speed. A floor keeps that speed's gains on the slip below it."""
     kp_bar_per_mps: float = 3.0
-    """Proportional gain [bar per m/s of slip-speed error] (module docstring: ~2x the 1.4 that a
-    10 rad/s crossover at the friction peak asks for, because past the peak the wheel is unstable
-    with a pole near 10 rad/s that the loop must outrun)."""
+    """Proportional gain [bar per m/s of slip-speed error], front axle."""
     ti_s: float = 0.03
-    """Integral time [s] (Ki = Kp / Ti = 100 bar/s per m/s). On the stable branch the wheel follows
-    the pressure within milliseconds with a small gain (~0.01 m/s per bar at 25 m/s), so only the
-    integral action moves the slip there; Ti = 0.4 s (the peak-only design) left the wheel at slip
-    0.04 for the whole stop (measured: 51.9 m on dry asphalt, vs 39.7 m with 0.03 s)."""
+    """Integral time [s] (Ki = Kp / Ti): on the stable branch only the integral moves the slip."""
     rear_gain_factor: float = 2.5
-    """Gain multiplier for rear wheels: front 24.2 N m/bar over rear 9.5 N m/bar (abs_mj.brakes
-    default axles) makes the rear loop 2.5 times weaker at equal gains (pressure output only)."""
+    """Gain multiplier for rear wheels [-] (pressure output only): the rear brake gives 2.5 times
+    less torque per bar (9.5 against 24.2 N m/bar)."""
     output: str = "pressure"
     """"pressure" (PressureDemand, hydraulic unit) or "torque" (TorqueDemand: Mauer's quantising
     torque actuator, electric brakes)."""
@@ -171,34 +140,27 @@ class PiSlipParams:
     """Torque output only: upper limit [N m] (Mauer 1995: actuator range 0-1500 N m)."""
     windup_margin_bar: float = 20.0
     """Anti-windup: the demand may lead the measured wheel pressure by at most this much [bar]
-    (pressure output). Behind the 35 ms dead time the wheel pressure lags every demand, and at the
-    rear the proportioning valve caps the inlet at ~66 bar; tracking the measured pressure keeps
-    the integrator from running up a demand the hydraulics cannot follow. 20 bar is about what the
-    inlet valve adds in one dead time at 60-100 bar (Li eq. (17): ~500 bar/s)."""
+    (pressure output), about what the inlet valve adds in one dead time (Li eq. (17))."""
     engage_slip: float = 0.06
-    """Start controlling when the slip exceeds this [-] (half the target: the 35 ms dead time lets
-    a 600 bar/s pedal apply add ~20 bar after the decision)."""
+    """Start controlling when the slip exceeds this [-] (half the target: the pedal apply runs on
+    through the dead time after the decision)."""
     engage_decel_mps2: float = 1.6 * G_MPS2
     """... or when the wheel decelerates faster than this [m/s^2] (the -a threshold of the
-    rule-based cycle, REFERENCE.md 1.5-2 g)."""
+    rule-based cycle)."""
     off_speed_mps: float = 2.5
     """Below this reference speed [m/s] the driver brakes through."""
     adapt_radius: bool = True
     """Learn the rolling radius from the first free-rolling samples."""
-    select_low_rear: bool = True
-    """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the demands."""
-    yaw_moment_delay: bool = True
-    """Vehicle level: cap the high-mu front wheel's demand on split mu (GMA, rule_based defaults)."""
 
     def __post_init__(self) -> None:
-        _check_fields(self, {"period_s": (1e-4, 0.05), "target_slip": (0.01, 0.9), "kp_bar_per_mps": (0.0, 1e3),
+        _check_ranges(self, {"period_s": (1e-4, 0.05), "target_slip": (0.01, 0.9), "kp_bar_per_mps": (0.0, 1e3),
                              "min_error_speed_mps": (0.0, 100.0),
                              "ti_s": (1e-3, 100.0), "rear_gain_factor": (0.01, 100.0),
                              "torque_per_bar_nm": (0.1, 1e3), "max_torque_nm": (1.0, 1e5),
                              "windup_margin_bar": (0.0, 250.0), "engage_slip": (0.0, 1.0),
                              "engage_decel_mps2": (0.0, 1e3), "off_speed_mps": (0.0, 20.0)})
-        if self.output not in OUTPUTS:
-            raise ParameterError(f"PiSlipParams.output: must be one of {', '.join(OUTPUTS)}, got {self.output!r}")
+        check_bool("PiSlipParams", "adapt_radius", self.adapt_radius)
+        check_choice("PiSlipParams", "output", self.output, OUTPUTS)
 
 
 class _Pid:
@@ -295,19 +257,10 @@ class PiSlip:
 
 
 PI_SLIP_FULL_CAR = {
-    # The full car measures slip against the estimated reference (controllers.estimator), which
-    # follows the fastest wheel -- itself a braked wheel slipping 3-8 % -- and drifts low while all
-    # four wheels slip (measured on dry asphalt from 100 and 80 km/h: v_ref 0.3-0.7 m/s under the
-    # true speed below 15 m/s); the loaded front radius adds ~0.02. The front slip thus reads
-    # 0.03-0.09 low, and at 0.12 the true slip ran to 0.19-0.23 at 25 km/h, past the dry peak (0.17),
-    # where the wheel locked (0.04 s). 0.10 holds the true slip at ~0.13-0.17, the dry and wet peaks.
+    # The estimated reference and the loaded front radius make the front slip read low.
     "target_slip": 0.10,
-    # Below 10 m/s the gains act on 10 m/s x slip error instead of v_ref x slip error: a front wheel
-    # past the dry peak at 7 m/s has an unstable pole of ~30 rad/s (r^2 Fz |dmu/dlambda| / (J v)),
-    # at the limit of what a loop behind the 35 ms dead time can catch, and e_v = v_ref (lambda -
-    # lambda*) would give it only ~18 bar of proportional action at full lock. Measured: with the
-    # floor the front slip stays <= 0.45 above 15 km/h on dry, wet and snow from 80, 100 and 120
-    # km/h (without: 0.73 and full lock); 15 m/s over-gains the loop on snow (wheel locks).
+    # Below 10 m/s the gains act on 10 m/s x slip error: a wheel past the peak at low speed has a
+    # fast unstable pole that e_v = v_ref (lambda - lambda*) would give too little action against.
     "min_error_speed_mps": 10.0,
 }
 """pi_slip's full-car preset (the paper values stay the defaults, for Mauer's quarter car)."""
@@ -333,8 +286,8 @@ class ConstantSlipParams:
     target_slip: float = 0.12
     """lambda* [-], as PiSlipParams.target_slip."""
     band: float = 0.03
-    """Half-width of the hold band [-]. Narrower bands make the valves chatter behind the 35 ms
-    dead time without holding the slip any closer."""
+    """Half-width of the hold band [-] (narrower bands only make the valves chatter behind the
+    dead time)."""
     engage_slip: float = 0.06
     """Start controlling above this slip [-]."""
     engage_decel_mps2: float = 1.6 * G_MPS2
@@ -343,10 +296,6 @@ class ConstantSlipParams:
     """Below this reference speed [m/s] the driver brakes through."""
     adapt_radius: bool = True
     """Learn the rolling radius from the first free-rolling samples."""
-    select_low_rear: bool = True
-    """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the valve commands."""
-    yaw_moment_delay: bool = True
-    """Vehicle level: GMA on the high-mu front wheel on split mu (rule_based defaults)."""
     increase_pulse_s: float = 0.005
     """Pulsed valves: length of one increase pulse [s] (only with ``increase_hold_s`` > 0)."""
     increase_hold_s: float = 0.0
@@ -360,11 +309,12 @@ class ConstantSlipParams:
     peak every bar left in the cylinder slows the recovery (as RuleBasedParams.deep_slip)."""
 
     def __post_init__(self) -> None:
-        _check_fields(self, {"period_s": (1e-4, 0.05), "target_slip": (0.01, 0.9), "band": (0.0, 0.5),
+        _check_ranges(self, {"period_s": (1e-4, 0.05), "target_slip": (0.01, 0.9), "band": (0.0, 0.5),
                              "engage_slip": (0.0, 1.0), "engage_decel_mps2": (0.0, 1e3),
                              "off_speed_mps": (0.0, 20.0), "increase_pulse_s": (0.0, 0.5),
                              "increase_hold_s": (0.0, 0.5), "decrease_pulse_s": (0.0, 0.5),
                              "decrease_hold_s": (0.0, 0.5), "deep_slip": (0.0, 1.0)})
+        check_bool("ConstantSlipParams", "adapt_radius", self.adapt_radius)
 
 
 class ConstantSlip:
@@ -379,8 +329,8 @@ class ConstantSlip:
         self.period_s = params.period_s
         self._sense = _SlipSensing.of(params)
         p = params
-        self._trains = {+1: (max(1, _periods(p.increase_pulse_s, p.period_s)), _periods(p.increase_hold_s, p.period_s)),
-                        -1: (max(1, _periods(p.decrease_pulse_s, p.period_s)), _periods(p.decrease_hold_s, p.period_s))}
+        self._trains = {+1: (max(1, periods(p.increase_pulse_s, p.period_s)), periods(p.increase_hold_s, p.period_s)),
+                        -1: (max(1, periods(p.decrease_pulse_s, p.period_s)), periods(p.decrease_hold_s, p.period_s))}
         self.reset()
 
     def reset(self) -> None:
@@ -420,24 +370,17 @@ class ConstantSlip:
 
 
 CONSTANT_SLIP_FULL_CAR = {
-    # As PI_SLIP_FULL_CAR: the estimated reference makes the measured front slip read 0.03-0.09 low.
+    # As PI_SLIP_FULL_CAR: the estimated reference makes the measured front slip read low.
     "target_slip": 0.10,
-    # Full-rate valves behind the 35 ms dead time (brakes.BrakeParams.dead_time_s) make a limit
-    # cycle far wider than the band: measured on dry asphalt 20 <-> 100 bar and slip 0 <-> 0.33
-    # (51.3 m, no better than locked wheels, 52.4 m), on snow 0 <-> 34 bar against a lock pressure of
-    # ~9 bar (front wheels locked 2.0 s). The valves therefore open in pulses and hold while the
-    # dead time passes, as RuleBasedParams' stepped reduction and re-apply: a 10 ms outlet pulse
-    # removes ~25 % of the pressure (Li eq. (17), d ln p / dt ~ -30 1/s), then a 35 ms hold (the dead
-    # time) lets the decision see it;
+    # Full-rate valves behind the dead time make a limit cycle far wider than the band, so the
+    # valves open in pulses and hold while the dead time passes (as rule_based's cycle):
+    # a 10 ms outlet pulse, then a 35 ms hold;
     "decrease_pulse_s": 0.010,
     "decrease_hold_s": 0.035,
-    # a 5 ms inlet pulse per 35 ms (duty 1/7, RuleBasedParams.step_hold_s) keeps the overshoot past
-    # the lock pressure that the dead time lets through to a few bar even on snow (1/4 duty let the
-    # snow front slip swing to 0.65);
+    # a 5 ms inlet pulse per 35 ms (duty 1/7);
     "increase_pulse_s": 0.005,
     "increase_hold_s": 0.030,
-    # far past the peak (RuleBasedParams.deep_slip) the outlet stays open: after a high-to-low mu
-    # jump the pressure must fall by ~90 % at once.
+    # far past the peak the outlet stays open (as RuleBasedParams.deep_slip).
     "deep_slip": 0.30,
 }
 """constant_slip's full-car preset (its defaults stay the plain full-rate bang-bang)."""
@@ -459,31 +402,19 @@ class OracleParams:
     period_s: float = 0.005
     """Sample period [s]."""
     max_target_slip: float = 0.45
-    """Cap on the target [-]. Ice (Burckhardt C3 = 0) rises monotonically, so its 'peak' is at slip
-    1, a locked wheel; the cap keeps the wheel rolling (Yi, Alvarez, Horowitz 2002 cap their
-    peak-slip estimate at 0.45, REFERENCE.md). It is above every other surface's peak (cobblestone
-    0.40)."""
+    """Cap on the target [-]: ice's Burckhardt curve has its 'peak' at slip 1 (a locked wheel);
+    Yi, Alvarez, Horowitz 2002 cap their peak-slip estimate at 0.45 too (docs/reference.md)."""
     target_fraction: float = 0.75
     """The target is ``target_fraction * optimal slip + target_offset`` [-]: left of the peak in
-    proportion. At the peak the wheel is marginally stable and past it unstable; behind the 35 ms
-    dead time a PID holds it steadily only on the stable side, where the curve is flat: mu at
-    0.75 of the peak slip is 98.6 / 98.8 / 99.4 % of the peak on dry asphalt / wet asphalt / snow.
-    A fixed offset of -0.04 (the earlier default) was as good on dry (39.58 m) but aimed at slip
-    0.02 on snow, 86 % of its peak (peak slip 0.06): measured from 100 km/h on the full car,
-    fraction 0.75 stops in 39.6 / 53.3 / 215.4 m on dry / wet / snow, the -0.04 offset in
-    39.6 / 53.2 / 223.8 m. (0.7: 39.7 / 53.2 / 213.7 m; 0.8: 39.6 / 53.7 / 217.3 m.)"""
+    proportion, where a PID behind the dead time holds the wheel steadily."""
     target_offset: float = 0.0
-    """Added to the scaled optimal slip [-] (negative: further left of the peak). On dry asphalt
-    from 100 km/h, offsets -0.05 / -0.04 / -0.03 / -0.02 from the full peak slip stop in
-    39.70 / 39.58 / 39.78 / 41.18 m; at -0.02 the front slip swings by +-0.17."""
+    """Added to the scaled optimal slip [-] (negative: further left of the peak)."""
     kp_bar_per_mps: float = 3.0
     """Proportional gain [bar per m/s], front axle (rear x ``rear_gain_factor``); as PiSlipParams."""
     ti_s: float = 0.03
     """Integral time [s]; as PiSlipParams."""
     td_s: float = 0.0
-    """Derivative time [s] on the wheel speed. 0: with 5 and 10 ms the dry-asphalt stop got no
-    shorter (measured 39.66 vs 39.58 m), the derivative of a 5 ms difference quotient mostly
-    feeds the wheel-carrier ripple back into the pressure."""
+    """Derivative time [s] on the wheel speed (0: off)."""
     d_filter_s: float = 0.01
     """Low-pass of the derivative [s]."""
     rear_gain_factor: float = 2.5
@@ -496,13 +427,9 @@ class OracleParams:
     """... or when the wheel decelerates faster than this [m/s^2] (as PiSlipParams)."""
     off_speed_mps: float = 2.5
     """Below this speed [m/s] the driver brakes through (as the real controllers)."""
-    select_low_rear: bool = True
-    """Vehicle level: rear-axle select-low, as PiSlipParams (the bound keeps the same rules)."""
-    yaw_moment_delay: bool = True
-    """Vehicle level: GMA cap of the high-mu front demand, as PiSlipParams."""
 
     def __post_init__(self) -> None:
-        _check_fields(self, {"period_s": (1e-4, 0.05), "max_target_slip": (0.01, 1.0), "target_offset": (-0.5, 0.5),
+        _check_ranges(self, {"period_s": (1e-4, 0.05), "max_target_slip": (0.01, 1.0), "target_offset": (-0.5, 0.5),
                              "target_fraction": (0.1, 1.5),
                              "kp_bar_per_mps": (0.0, 1e3), "ti_s": (1e-3, 100.0), "td_s": (0.0, 1.0),
                              "d_filter_s": (0.0, 1.0), "rear_gain_factor": (0.01, 100.0),

@@ -63,11 +63,8 @@ confidence per line where the equation is used, summary here):
 * Theorem 2 (38): p1~ - p5~ v - p4~ (1 - ln lambda_m) - p3~ lambda_m >= 0 gives mu_m_hat <= mu_m.
   Fairly sure (re-derived in the proof (55)-(59)).
 
-What we find (tests/test_yi2002.py, ``abs-mj`` reproduction "yi2002"): with Lemma 4 signs both
-peak estimates stay below the truth for the whole stop, for every initial estimate we tried; with
-p1~(0) < 0 the peak slip is overestimated (Fig. 9(b)); K_b_hat converges; but within one stop the
-PAA identifies only the friction level at the operating slip (the other directions of U have time
-constants of 1e2-1e5 s), so the peak-slip estimate does not converge, with or without a dither.
+What the reproduction finds (tests/test_yi2002.py, ``abs-mj`` reproduction "yi2002"):
+docs/tuning.md, "yi2002".
 
 Not in the paper (our choices, each a parameter): the sample period (the paper is continuous
 time; the PAA is integrated exactly over a period with the regressor held, so the discrete law is
@@ -86,12 +83,13 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from abs_mj.brakes import PressureDemand
-from abs_mj.errors import ParameterError
-from abs_mj.tyre import YI_SLIP_LIMIT, YI_TABLE_I_THETA, yi_peak
-from abs_mj.controllers.base import BrakeCommand, WheelMeasurement, register
+from abs_mj.controllers.base import register
+from abs_mj.controllers.coordinator import AbsCoordinator
 from abs_mj.controllers.estimator import RollingRadiusAdaptation
-from abs_mj.controllers.rule_based import AbsCoordinator
+from abs_mj.errors import ParameterError
+from abs_mj.interfaces import BrakeCommand, PressureDemand, WheelMeasurement
+from abs_mj.tyre import YI_SLIP_LIMIT, YI_TABLE_I_THETA, yi_peak
+from abs_mj.validation import check_bool, check_choice, check_range
 
 __all__ = [
     "G_MPS2",
@@ -248,19 +246,6 @@ def pressure_law(*, mb: float, mu: float, speed_mps: float, s_tilde: float, slip
 # ------------------------------------------------------------------------------------------------
 
 
-def _check(name: str, value: object, lo: float, hi: float, *, lo_open: bool = False) -> None:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) \
-        and (value > lo if lo_open else value >= lo) and value <= hi
-    if not ok:
-        lb = "(" if lo_open else "["
-        raise ParameterError(f"controller.{name}: must be a number in {lb}{lo:g}, {hi:g}], got {value!r}")
-
-
-def _check_bool(name: str, value: object) -> None:
-    if not isinstance(value, bool):
-        raise ParameterError(f"controller.{name}: must be true or false, got {value!r}")
-
-
 @dataclass(frozen=True)
 class _YiVehicleParams:
     """What the pressure law (14) needs to know of the vehicle (Yi eq. (5)-(6)).
@@ -307,32 +292,23 @@ class _YiVehicleParams:
     (controllers.estimator.RollingRadiusAdaptation on ``m.wheel_radius_m``, the calibration the
     estimated reference speed is built on) instead of ``wheel_radius_m``, which then serves only the
     torque terms a = R^2 N / I, e = R / I of (6). False = Yi (v measured, R known; ours)."""
-    select_low_rear: bool = True
-    """Vehicle level (controllers.rule_based.AbsCoordinator): rear-axle select-low on the pressure
-    demands (does nothing on a quarter car)."""
-    yaw_moment_delay: bool = True
-    """Vehicle level: cap the high-mu front wheel's pressure demand on split mu (GMA; nothing on a
-    quarter car)."""
 
     def __post_init__(self) -> None:
-        _check("period_s", self.period_s, 0.0, 0.1, lo_open=True)
-        _check("normal_load_rear_n", self.normal_load_rear_n, 0.0, 1e6)
-        _check("load_transfer_n_per_mps2", self.load_transfer_n_per_mps2, 0.0, 1e4)
-        _check_bool("adapt_radius", self.adapt_radius)
-        _check_bool("select_low_rear", self.select_low_rear)
-        _check_bool("yaw_moment_delay", self.yaw_moment_delay)
-        _check("wheel_radius_m", self.wheel_radius_m, 0.05, 1.0)
-        _check("wheel_inertia_kgm2", self.wheel_inertia_kgm2, 0.0, 100.0, lo_open=True)
-        _check("normal_load_n", self.normal_load_n, 0.0, 1e6, lo_open=True)
-        _check("drag_per_mass_per_m", self.drag_per_mass_per_m, 0.0, 1.0)
-        _check("b_mps2", self.b_mps2, -1e3, 1e3)
-        _check("g_mps2", self.g_mps2, 1.0, 100.0)
-        _check("xi", self.xi, 0.0, 1e4, lo_open=True)
-        _check("min_speed_mps", self.min_speed_mps, 0.0, 50.0)
-        _check("max_pressure_pa", self.max_pressure_pa, 0.0, 1e8, lo_open=True)
-        if self.accel_source not in ACCEL_SOURCES:
-            raise ParameterError(f"controller.accel_source: must be one of {', '.join(ACCEL_SOURCES)}, "
-                                 f"got {self.accel_source!r}")
+        o = type(self).__name__
+        check_range(o, "period_s", self.period_s, 0.0, 0.1, lo_open=True)
+        check_range(o, "normal_load_rear_n", self.normal_load_rear_n, 0.0, 1e6)
+        check_range(o, "load_transfer_n_per_mps2", self.load_transfer_n_per_mps2, 0.0, 1e4)
+        check_bool(o, "adapt_radius", self.adapt_radius)
+        check_range(o, "wheel_radius_m", self.wheel_radius_m, 0.05, 1.0)
+        check_range(o, "wheel_inertia_kgm2", self.wheel_inertia_kgm2, 0.0, 100.0, lo_open=True)
+        check_range(o, "normal_load_n", self.normal_load_n, 0.0, 1e6, lo_open=True)
+        check_range(o, "drag_per_mass_per_m", self.drag_per_mass_per_m, 0.0, 1.0)
+        check_range(o, "b_mps2", self.b_mps2, -1e3, 1e3)
+        check_range(o, "g_mps2", self.g_mps2, 1.0, 100.0)
+        check_range(o, "xi", self.xi, 0.0, 1e4, lo_open=True)
+        check_range(o, "min_speed_mps", self.min_speed_mps, 0.0, 50.0)
+        check_range(o, "max_pressure_pa", self.max_pressure_pa, 0.0, 1e8, lo_open=True)
+        check_choice(o, "accel_source", self.accel_source, ACCEL_SOURCES)
 
 
 # Lemma-4 initial estimate (ours; the paper gives only the signs).  The true Theta of a road is taken
@@ -377,9 +353,7 @@ class YiAdaptiveParams(_YiVehicleParams):
     """Initial K_b estimate of a rear wheel [N m/Pa]; 0 = ``kb0_nm_per_pa`` on every wheel (ours;
     the projection band of kb_min/max_ratio is taken around the wheel's own initial value)."""
     zeta: float = 0.5
-    """zeta of (18) [Pa/(N m) per m^2/s^3] (ours: K_b_hat settles to 0.1 % within a 4 s stop).
-    Larger values let the first slip transient (s_tilde ~ -6 m/s, not caused by K_b) drag K_b_hat
-    below the truth, which then overshoots the slip."""
+    """zeta of (18) [Pa/(N m) per m^2/s^3] (ours; docs/tuning.md)."""
     kb_min_ratio: float = 0.25
     kb_max_ratio: float = 4.0
     """Projection of K_b_hat to [ratio_min, ratio_max] x kb0 (keeps M_b_hat > 0; ours)."""
@@ -410,24 +384,25 @@ class YiAdaptiveParams(_YiVehicleParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        o = type(self).__name__
         for nm in ("ln_p1_0", "p2_0", "p3_0", "p4_0", "bound_ln_p1", "bound_p2", "bound_p3", "bound_p4"):
-            _check(nm, getattr(self, nm), -100.0, 100.0)
+            check_range(o, nm, getattr(self, nm), -100.0, 100.0)
         for nm in ("p5_0", "bound_p5"):
-            _check(nm, getattr(self, nm), -1.0, 1.0)
+            check_range(o, nm, getattr(self, nm), -1.0, 1.0)
         for nm in ("gamma1", "gamma2", "gamma3", "gamma4", "gamma5"):
-            _check(nm, getattr(self, nm), 0.0, 1e6)
-        _check("kb0_nm_per_pa", self.kb0_nm_per_pa, 0.0, 1.0, lo_open=True)
-        _check("kb0_rear_nm_per_pa", self.kb0_rear_nm_per_pa, 0.0, 1.0)
-        _check("zeta", self.zeta, 0.0, 1e9)
-        _check("kb_min_ratio", self.kb_min_ratio, 0.0, 1.0, lo_open=True)
-        _check("kb_max_ratio", self.kb_max_ratio, 1.0, 1e3)
-        _check("slip_limit", self.slip_limit, 0.0, 1.0, lo_open=True)
-        _check("min_slip_adapt", self.min_slip_adapt, 0.0, 1.0, lo_open=True)
-        _check("max_slip_adapt", self.max_slip_adapt, self.min_slip_adapt, 1.0)
-        _check("min_mu_adapt", self.min_mu_adapt, 0.0, 10.0, lo_open=True)
-        _check("excitation_slip", self.excitation_slip, 0.0, 0.5)
-        _check("excitation_hz", self.excitation_hz, 0.0, 100.0)
-        _check_bool("sign_projection", self.sign_projection)
+            check_range(o, nm, getattr(self, nm), 0.0, 1e6)
+        check_range(o, "kb0_nm_per_pa", self.kb0_nm_per_pa, 0.0, 1.0, lo_open=True)
+        check_range(o, "kb0_rear_nm_per_pa", self.kb0_rear_nm_per_pa, 0.0, 1.0)
+        check_range(o, "zeta", self.zeta, 0.0, 1e9)
+        check_range(o, "kb_min_ratio", self.kb_min_ratio, 0.0, 1.0, lo_open=True)
+        check_range(o, "kb_max_ratio", self.kb_max_ratio, 1.0, 1e3)
+        check_range(o, "slip_limit", self.slip_limit, 0.0, 1.0, lo_open=True)
+        check_range(o, "min_slip_adapt", self.min_slip_adapt, 0.0, 1.0, lo_open=True)
+        check_range(o, "max_slip_adapt", self.max_slip_adapt, self.min_slip_adapt, 1.0)
+        check_range(o, "min_mu_adapt", self.min_mu_adapt, 0.0, 10.0, lo_open=True)
+        check_range(o, "excitation_slip", self.excitation_slip, 0.0, 0.5)
+        check_range(o, "excitation_hz", self.excitation_hz, 0.0, 100.0)
+        check_bool(o, "sign_projection", self.sign_projection)
 
     @property
     def theta0(self) -> tuple[float, float, float, float, float]:
@@ -454,8 +429,9 @@ class YiIdealPeakSlipParams(_YiVehicleParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check("kb_nm_per_pa", self.kb_nm_per_pa, 0.0, 1.0, lo_open=True)
-        _check("kb_rear_nm_per_pa", self.kb_rear_nm_per_pa, 0.0, 1.0)
+        o = type(self).__name__
+        check_range(o, "kb_nm_per_pa", self.kb_nm_per_pa, 0.0, 1.0, lo_open=True)
+        check_range(o, "kb_rear_nm_per_pa", self.kb_rear_nm_per_pa, 0.0, 1.0)
 
     def kb(self, rear: bool) -> float:
         return self.kb_rear_nm_per_pa if rear and self.kb_rear_nm_per_pa > 0.0 else self.kb_nm_per_pa
@@ -577,9 +553,8 @@ YI_ADAPTIVE_FULL_CAR = {
     # front, 9.5 N m/bar rear, instead of Table I's 0.9 N m/kPa (four times the car's front caliper)
     "kb0_nm_per_pa": 2.42e-4,
     "kb0_rear_nm_per_pa": 9.5e-5,
-    # Yi's footnote-4 cap of 0.45 is for the Table-I road; this car's tyre curves peak at 0.17 (dry),
-    # 0.13 (wet), 0.06 (snow) (REFERENCE.md) and lose side force past them; with 0.45 the PAA's
-    # flat snow estimate ran the wheels at slip 0.47
+    # Yi's footnote-4 cap of 0.45 is for the Table-I road; this car's tyres peak at slip 0.06-0.17
+    # and lose side force past them (docs/tuning.md)
     "slip_limit": 0.2,
 }
 """``yi_adaptive``'s ``full_car`` preset."""

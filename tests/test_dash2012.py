@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from abs_mj import controllers
-from abs_mj.brakes import TorqueDemand
+from abs_mj.interfaces import TorqueDemand
 from abs_mj.errors import ParameterError
 from abs_mj.controllers.base import WheelMeasurement
 from abs_mj.controllers.dash2012 import (DashModel, SmcCore, SmcDash, SmcDashParams, adapt_theta, b_bounds, control_law,

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from abs_mj import controllers
-from abs_mj.brakes import BrakeSystem, TorqueDemand, make_brakes
+from abs_mj.brakes import BrakeSystem, make_brakes
+from abs_mj.interfaces import TorqueDemand
 from abs_mj.errors import ParameterError
 from abs_mj.tyre import Rational, peak, surface
 from abs_mj.controllers import li2020 as li

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from abs_mj import controllers
-from abs_mj.brakes import QuantisedTorqueActuator, TorqueDemand
+from abs_mj.brakes import QuantisedTorqueActuator
+from abs_mj.interfaces import TorqueDemand
 from abs_mj.errors import ParameterError
 from abs_mj.controllers.base import WheelMeasurement
 from abs_mj.controllers.mauer1995 import (CENTRES, CLASSES, RULES, DecisionLogic, FuzzyMauer, FuzzyMauerParams,
