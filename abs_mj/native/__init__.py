@@ -1,6 +1,6 @@
 """Loader of the native force path: the shared library built from ``abs_native.c``
 (tyre/road/brake forces for ``abs_mj.native_plant`` and the brake hydraulics for
-``abs_mj.brakes.BrakeSystem``).
+``abs_mj.brakes.NativeBrakeSystem``).
 
 The library is a plain C shared object (no Python API) compiled by the package's own build
 (``setup.py``, run by ``pip install -e .``) into this directory as ``_abs_native<EXT_SUFFIX>``.
@@ -96,7 +96,7 @@ _W4d = ctypes.c_double * MAX_WHEELS
 
 
 class BrakesStruct(ctypes.Structure):
-    """abs_brakes_t: the native brake hydraulics (abs_mj.brakes.BrakeSystem, hydraulic, no regen)."""
+    """abs_brakes_t: the native brake hydraulics (abs_mj.brakes.NativeBrakeSystem)."""
 
     _fields_ = [
         ("abi", ctypes.c_int32), ("n_wheels", ctypes.c_int32),
