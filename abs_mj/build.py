@@ -93,6 +93,7 @@ def _build_parts(scenario: Scenario) -> Parts:
         raise ScenarioError(f"{src}: {exc}") from None
     controller_registry.make(cfg["controller"]["name"], params=cfg["controller"]["params"], preset=preset,
                              where=f"{src}: controller")
+    controller_registry.coordinator_params(cfg["controller"]["coordinator"], f"{src}: controller")
     return Parts(model_file=str(model_path(vehicle["model"])), road=road, surfaces=surfaces,
                  tyre=TyreParams(**cfg["tyre"]), aero=AeroParams(**cfg["aero"]), brake_params=brake_params,
                  can=can_bridge.validate(cfg["can"], where=f"{src}: can"))
@@ -143,6 +144,7 @@ def make_controllers(cfg: Mapping[str, Any], *, n_wheels: int,
                                                               n_wheels=n_wheels)
     cs = [controller_registry.make(ctrl["name"], params=ctrl["params"], preset=preset) for _ in range(n_wheels)]
     coord = controller_registry.make_coordinator(ctrl["name"], params=ctrl["params"], preset=preset,
+                                                 coordinator=ctrl.get("coordinator"),
                                                  torque_gain_nm_per_pa=torque_gain_nm_per_pa)
     return cs, coord
 

@@ -147,8 +147,6 @@ class Scenario:
                     raise ScenarioError(f"{where}.{key}: unknown field; allowed: {sorted(specs)}")
             for key, spec in specs.items():
                 out[key] = _check_value(where, key, given[key], spec) if key in given else spec[1]
-            if section == "controller":
-                _check_coordinator(out["coordinator"], where)
             config[section] = out
         if "road" not in data:
             raise ScenarioError(f"{source}: missing section [road] (needs road.friction)")
@@ -190,15 +188,6 @@ class Scenario:
             else:
                 data[key] = value
         return Scenario.from_mapping(data, source=self.source)
-
-
-def _check_coordinator(given: Mapping[str, Any], where: str) -> None:
-    from abs_mj.controllers.coordinator import coordinator_params
-
-    try:
-        coordinator_params(given, where)
-    except ParameterError as exc:
-        raise ScenarioError(str(exc)) from None
 
 
 def _dataclass_section(section: str, given: Mapping[str, Any], where: str) -> dict[str, Any]:

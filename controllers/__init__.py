@@ -7,6 +7,15 @@ builds one per wheel, ``make_coordinator`` the vehicle-level coordinator of its 
 
 from __future__ import annotations
 
+# Importing the families registers them.
+from abs_mj.controllers import baseline as _baseline  # noqa: F401
+from abs_mj.controllers import dash2012 as _dash2012  # noqa: F401
+from abs_mj.controllers import estimator as _estimator  # noqa: F401
+from abs_mj.controllers import li2020 as _li2020  # noqa: F401
+from abs_mj.controllers import mauer1995 as _mauer1995  # noqa: F401
+from abs_mj.controllers import rule_based as _rule_based  # noqa: F401
+from abs_mj.controllers import slip as _slip  # noqa: F401
+from abs_mj.controllers import yi2002 as _yi2002  # noqa: F401
 from abs_mj.controllers.base import (
     PRESETS,
     REGISTRY,
@@ -20,17 +29,7 @@ from abs_mj.controllers.base import (
     register,
     resolve_preset,
 )
-from abs_mj.controllers.coordinator import AbsCoordinator, CoordinatorParams
-
-# Importing the families registers them.
-from abs_mj.controllers import baseline as _baseline  # noqa: F401
-from abs_mj.controllers import dash2012 as _dash2012  # noqa: F401
-from abs_mj.controllers import estimator as _estimator  # noqa: F401
-from abs_mj.controllers import li2020 as _li2020  # noqa: F401
-from abs_mj.controllers import mauer1995 as _mauer1995  # noqa: F401
-from abs_mj.controllers import rule_based as _rule_based  # noqa: F401
-from abs_mj.controllers import slip as _slip  # noqa: F401
-from abs_mj.controllers import yi2002 as _yi2002  # noqa: F401
+from abs_mj.controllers.coordinator import AbsCoordinator, CoordinatorParams, coordinator_params
 
 __all__ = [
     "PRESETS",
@@ -42,6 +41,7 @@ __all__ = [
     "Coordinator",
     "CoordinatorParams",
     "WheelMeasurement",
+    "coordinator_params",
     "make",
     "make_coordinator",
     "register",

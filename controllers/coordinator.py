@@ -246,10 +246,10 @@ class AbsCoordinator(Coordinator):
             or t - min(starts) > p.gma_detect_window_s
         ):
             return
-        for h, l in ((0, 1), (1, 0)):
-            p_h, p_l = measurements[h].wheel_pressure_pa, measurements[l].wheel_pressure_pa
+        for h, low in ((0, 1), (1, 0)):
+            p_h, p_l = measurements[h].wheel_pressure_pa, measurements[low].wheel_pressure_pa
             if (
-                self.control_since_s[l] is not None
+                self.control_since_s[low] is not None
                 and p_h - p_l > p.gma_detect_dp_bar * BAR_PA
                 and p_l < p.gma_detect_ratio * p_h
             ):
@@ -283,8 +283,7 @@ class AbsCoordinator(Coordinator):
         p = self.params
         h = self.high_mu_wheel
         assert h is not None and self.split_mu_since_s is not None
-        l = 1 - h
-        p_h, p_l = measurements[h].wheel_pressure_pa, measurements[l].wheel_pressure_pa
+        p_h, p_l = measurements[h].wheel_pressure_pa, measurements[1 - h].wheel_pressure_pa
         grown = p.gma_initial_dp_bar + p.gma_dp_rate_bar_per_s * (t - self.split_mu_since_s)
         allowed = min(p.gma_max_dp_bar, grown) * BAR_PA
         cmd = out[h]

@@ -247,11 +247,6 @@ def adapt_theta(theta: float, *, h_hat: float, s: float, gamma: float, dt: float
 # ------------------------------------------------------------------------------------------------
 
 
-def _check(owner: str, name: str, value: object, lo: float, hi: float, *,
-           lo_open: bool = False) -> None:
-    check_range(owner, name, value, lo, hi, lo_open=lo_open)
-
-
 @dataclass(frozen=True)
 class SmcDashParams:
     """Parameters of ``smc_dash``. Defaults: Dash Table 1 / sec. V where the paper gives a value;
@@ -335,28 +330,28 @@ class SmcDashParams:
         if isinstance(self.surface, bool) or self.surface not in SURFACES:
             raise param_error(o, "surface",
                               f"must be 35 or 36 (Dash eq. (35) / (36)), got {self.surface!r}")
-        _check(o, "lambda_d", self.lambda_d, 0.0, 0.9, lo_open=True)
-        _check(o, "vehicle_mass_kg", self.vehicle_mass_kg, 0.0, 1e5, lo_open=True)
-        _check(o, "wheel_inertia_kg_m2", self.wheel_inertia_kg_m2, 0.0, 100.0, lo_open=True)
-        _check(o, "wheel_radius_m", self.wheel_radius_m, 0.05, 2.0)
-        _check(o, "normal_load_n", self.normal_load_n, 0.0, 1e6, lo_open=True)
-        _check(o, "n_wheels", self.n_wheels, 1.0, 16.0)
-        _check(o, "aero_cv", self.aero_cv, 0.0, 100.0)
-        _check(o, "wheel_viscous_c", self.wheel_viscous_c, 0.0, 100.0)
-        _check(o, "slip_peak", self.slip_peak, 0.0, 1.0, lo_open=True)
-        _check(o, "uncertainty", self.uncertainty, 0.0, 0.9)
-        _check(o, "theta_max", self.theta_max, 0.0, 3.0, lo_open=True)
-        _check(o, "theta_min", self.theta_min, 0.0, self.theta_max)
-        _check(o, "theta0", self.theta0, self.theta_min, self.theta_max)
-        _check(o, "eta", self.eta, 0.0, 1e4)
-        _check(o, "phi", self.phi, 0.0, 10.0, lo_open=True)
-        _check(o, "gamma", self.gamma, 0.0, 1e6, lo_open=True)
-        _check(o, "integral_gain", self.integral_gain, 0.0, 1e4)
-        _check(o, "integral_limit", self.integral_limit, 0.0, 1.0)
-        _check(o, "max_torque_nm", self.max_torque_nm, 0.0, 1e5, lo_open=True)
-        _check(o, "period_s", self.period_s, 0.0, 0.1, lo_open=True)
-        _check(o, "min_speed_mps", self.min_speed_mps, 0.0, 30.0)
-        _check(o, "bandwidth_radps", self.bandwidth_radps, 0.0, 1e5)
+        check_range(o, "lambda_d", self.lambda_d, 0.0, 0.9, lo_open=True)
+        check_range(o, "vehicle_mass_kg", self.vehicle_mass_kg, 0.0, 1e5, lo_open=True)
+        check_range(o, "wheel_inertia_kg_m2", self.wheel_inertia_kg_m2, 0.0, 100.0, lo_open=True)
+        check_range(o, "wheel_radius_m", self.wheel_radius_m, 0.05, 2.0)
+        check_range(o, "normal_load_n", self.normal_load_n, 0.0, 1e6, lo_open=True)
+        check_range(o, "n_wheels", self.n_wheels, 1.0, 16.0)
+        check_range(o, "aero_cv", self.aero_cv, 0.0, 100.0)
+        check_range(o, "wheel_viscous_c", self.wheel_viscous_c, 0.0, 100.0)
+        check_range(o, "slip_peak", self.slip_peak, 0.0, 1.0, lo_open=True)
+        check_range(o, "uncertainty", self.uncertainty, 0.0, 0.9)
+        check_range(o, "theta_max", self.theta_max, 0.0, 3.0, lo_open=True)
+        check_range(o, "theta_min", self.theta_min, 0.0, self.theta_max)
+        check_range(o, "theta0", self.theta0, self.theta_min, self.theta_max)
+        check_range(o, "eta", self.eta, 0.0, 1e4)
+        check_range(o, "phi", self.phi, 0.0, 10.0, lo_open=True)
+        check_range(o, "gamma", self.gamma, 0.0, 1e6, lo_open=True)
+        check_range(o, "integral_gain", self.integral_gain, 0.0, 1e4)
+        check_range(o, "integral_limit", self.integral_limit, 0.0, 1.0)
+        check_range(o, "max_torque_nm", self.max_torque_nm, 0.0, 1e5, lo_open=True)
+        check_range(o, "period_s", self.period_s, 0.0, 0.1, lo_open=True)
+        check_range(o, "min_speed_mps", self.min_speed_mps, 0.0, 30.0)
+        check_range(o, "bandwidth_radps", self.bandwidth_radps, 0.0, 1e5)
         for name in ("model_at_target", "adapt_radius"):
             check_bool(o, name, getattr(self, name))
 

@@ -40,10 +40,6 @@ __all__ = ["G_MPS2", "ReferenceSpeedEstimator", "ReferenceSpeedParams", "Rolling
            "estimate_reference"]
 
 
-def _check(owner: str, name: str, value: float, lo: float, hi: float) -> None:
-    check_range(owner, name, value, lo, hi)
-
-
 @dataclass(frozen=True)
 class ReferenceSpeedParams:
     """Parameters of :class:`ReferenceSpeedEstimator` (SI units)."""
@@ -67,10 +63,10 @@ class ReferenceSpeedParams:
 
     def __post_init__(self) -> None:
         o = "ReferenceSpeedParams"
-        _check(o, "max_decel_mps2", self.max_decel_mps2, 0.5, 30.0)
-        _check(o, "accel_margin_mps2", self.accel_margin_mps2, 0.0, 10.0)
-        _check(o, "max_rise_mps2", self.max_rise_mps2, 0.0, 30.0)
-        _check(o, "accel_filter_s", self.accel_filter_s, 0.0, 1.0)
+        check_range(o, "max_decel_mps2", self.max_decel_mps2, 0.5, 30.0)
+        check_range(o, "accel_margin_mps2", self.accel_margin_mps2, 0.0, 10.0)
+        check_range(o, "max_rise_mps2", self.max_rise_mps2, 0.0, 30.0)
+        check_range(o, "accel_filter_s", self.accel_filter_s, 0.0, 1.0)
         check_bool(o, "use_accelerometer", self.use_accelerometer)
 
 

@@ -176,11 +176,6 @@ def _sign(x: float) -> float:
 # ------------------------------------------------------------------------------------------------
 
 
-def _check(owner: str, name: str, value: object, lo: float, hi: float, *,
-           lo_open: bool = False) -> None:
-    check_range(owner, name, value, lo, hi, lo_open=lo_open)
-
-
 @dataclass(frozen=True)
 class AfsmcParams:
     """The AFSMC slip tracker (Li sec. 3.2) and what all three controllers share.
@@ -252,20 +247,20 @@ class AfsmcParams:
 
     def __post_init__(self) -> None:
         o = type(self).__name__
-        _check(o, "period_s", self.period_s, 0.0, 0.1, lo_open=True)
-        _check(o, "wheel_radius_m", self.wheel_radius_m, 0.05, 1.0)
-        _check(o, "eta1", self.eta1, 0.0, 1e9)
-        _check(o, "eta2", self.eta2, 0.0, 1e9)
-        _check(o, "alpha", self.alpha, 0.0, 1e6)
-        _check(o, "beta", self.beta, 0.0, 1e6)
+        check_range(o, "period_s", self.period_s, 0.0, 0.1, lo_open=True)
+        check_range(o, "wheel_radius_m", self.wheel_radius_m, 0.05, 1.0)
+        check_range(o, "eta1", self.eta1, 0.0, 1e9)
+        check_range(o, "eta2", self.eta2, 0.0, 1e9)
+        check_range(o, "alpha", self.alpha, 0.0, 1e6)
+        check_range(o, "beta", self.beta, 0.0, 1e6)
         check_bool(o, "warm_start", self.warm_start)
-        _check(o, "init_mu", self.init_mu, 0.0, 3.0)
-        _check(o, "init_speed_mps", self.init_speed_mps, 0.0, 100.0, lo_open=True)
-        _check(o, "init_slip", self.init_slip, 0.0, 1.0)
-        _check(o, "mass_kg", self.mass_kg, 0.0, 1e5, lo_open=True)
-        _check(o, "inertia_kgm2", self.inertia_kgm2, 0.0, 100.0, lo_open=True)
-        _check(o, "max_torque_nm", self.max_torque_nm, 0.0, 1e5, lo_open=True)
-        _check(o, "min_speed_mps", self.min_speed_mps, 0.0, 30.0)
+        check_range(o, "init_mu", self.init_mu, 0.0, 3.0)
+        check_range(o, "init_speed_mps", self.init_speed_mps, 0.0, 100.0, lo_open=True)
+        check_range(o, "init_slip", self.init_slip, 0.0, 1.0)
+        check_range(o, "mass_kg", self.mass_kg, 0.0, 1e5, lo_open=True)
+        check_range(o, "inertia_kgm2", self.inertia_kgm2, 0.0, 100.0, lo_open=True)
+        check_range(o, "max_torque_nm", self.max_torque_nm, 0.0, 1e5, lo_open=True)
+        check_range(o, "min_speed_mps", self.min_speed_mps, 0.0, 30.0)
         for name in ("anti_windup", "speed_scaled_error", "unscaled_release"):
             check_bool(o, name, getattr(self, name))
         check_choice(o, "decel_source", self.decel_source, DECEL_SOURCES)
@@ -293,7 +288,7 @@ class CosrAfsmcParams(AfsmcParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check(type(self).__name__, "slip_ref", self.slip_ref, 0.0, 1.0)
+        check_range(type(self).__name__, "slip_ref", self.slip_ref, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -324,14 +319,14 @@ class EsaAfsmcParams(AfsmcParams):
     def __post_init__(self) -> None:
         super().__post_init__()
         o = type(self).__name__
-        _check(o, "k", self.k, 0.0, 100.0)
-        _check(o, "y", self.y, 0.0, 10.0, lo_open=True)
-        _check(o, "rho", self.rho, 0.0, 100.0)
-        _check(o, "slip_ref_min", self.slip_ref_min, 0.0, 1.0)
-        _check(o, "slip_ref_max", self.slip_ref_max, self.slip_ref_min, 1.0)
-        _check(o, "slip_ref0", self.slip_ref0, self.slip_ref_min, self.slip_ref_max)
-        _check(o, "e0", self.e0, -10.0, 10.0)
-        _check(o, "w1", self.w1, 0.0, 100.0, lo_open=True)
+        check_range(o, "k", self.k, 0.0, 100.0)
+        check_range(o, "y", self.y, 0.0, 10.0, lo_open=True)
+        check_range(o, "rho", self.rho, 0.0, 100.0)
+        check_range(o, "slip_ref_min", self.slip_ref_min, 0.0, 1.0)
+        check_range(o, "slip_ref_max", self.slip_ref_max, self.slip_ref_min, 1.0)
+        check_range(o, "slip_ref0", self.slip_ref0, self.slip_ref_min, self.slip_ref_max)
+        check_range(o, "e0", self.e0, -10.0, 10.0)
+        check_range(o, "w1", self.w1, 0.0, 100.0, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -350,9 +345,9 @@ class MsmesAfsmcParams(EsaAfsmcParams):
     def __post_init__(self) -> None:
         super().__post_init__()
         o = type(self).__name__
-        _check(o, "stop_edot", self.stop_edot, 0.0, 1e6)
-        _check(o, "stop_time_s", self.stop_time_s, 0.0, 100.0)
-        _check(o, "restart_edot", self.restart_edot, self.stop_edot, 1e6)
+        check_range(o, "stop_edot", self.stop_edot, 0.0, 1e6)
+        check_range(o, "stop_time_s", self.stop_time_s, 0.0, 100.0)
+        check_range(o, "restart_edot", self.restart_edot, self.stop_edot, 1e6)
         check_choice(o, "stop_rule", self.stop_rule, STOP_RULES)
 
 
@@ -370,7 +365,6 @@ class Afsmc:
         self.reset()
 
     def reset(self) -> None:
-        n = len(AFSMC_CENTRES)
         self.theta = list(initial_consequents(self.p))
         self.e_hat = 0.0  # E_hat(0): not given by the paper
         self.integral = 0.0

@@ -480,19 +480,6 @@ class _SlipSensor:
         return lam
 
 
-def _check(owner: str, name: str, value: object, lo: float, hi: float) -> None:
-    check_range(owner, name, value, lo, hi)
-
-
-def _check_int(owner: str, name: str, value: object, lo: int, hi: int) -> None:
-    check_int(owner, name, value, lo, hi)
-
-
-def _check_bools(owner: str, obj: object, names: tuple[str, ...]) -> None:
-    for nm in names:
-        check_bool(owner, nm, getattr(obj, nm))
-
-
 # --------------------------------------------------------------------------------------------
 # fuzzy_mauer
 # --------------------------------------------------------------------------------------------
@@ -572,31 +559,31 @@ class FuzzyMauerParams:
 
     def __post_init__(self) -> None:
         o = "FuzzyMauerParams"
-        _check(o, "period_s", self.period_s, 1e-4, 0.1)
-        _check(o, "max_torque_nm", self.max_torque_nm, 1.0, 1e5)
-        _check_int(o, "levels", self.levels, 2, 1024)
-        _check(o, "slip_full_scale", self.slip_full_scale, 0.01, 1.0)
-        _check(o, "slip_input_max", self.slip_input_max, self.slip_full_scale, 1.0)
-        _check_int(o, "average_samples", self.average_samples, 1, 1000)
-        _check_int(o, "transition_samples", self.transition_samples, 0, 1000)
-        _check(o, "prediction_horizon_s", self.prediction_horizon_s, 0.0, 1.0)
-        _check_int(o, "prediction_window", self.prediction_window, 2, 1000)
+        check_range(o, "period_s", self.period_s, 1e-4, 0.1)
+        check_range(o, "max_torque_nm", self.max_torque_nm, 1.0, 1e5)
+        check_int(o, "levels", self.levels, 2, 1024)
+        check_range(o, "slip_full_scale", self.slip_full_scale, 0.01, 1.0)
+        check_range(o, "slip_input_max", self.slip_input_max, self.slip_full_scale, 1.0)
+        check_int(o, "average_samples", self.average_samples, 1, 1000)
+        check_int(o, "transition_samples", self.transition_samples, 0, 1000)
+        check_range(o, "prediction_horizon_s", self.prediction_horizon_s, 0.0, 1.0)
+        check_int(o, "prediction_window", self.prediction_window, 2, 1000)
         check_choice(o, "prediction_method", self.prediction_method,
                      ("least_squares", "average_difference"))
         check_choice(o, "gliss_signal", self.gliss_signal, ("average", "measured"))
         for nm in ("blockage_slip_dry", "blockage_slip_wet", "blockage_slip_ice", "recovery_slip",
                    "dry_slip_max", "wet_slip_max"):
-            _check(o, nm, getattr(self, nm), 0.0, 1.0)
-        _check(o, "moderate_torque", self.moderate_torque, 0.0, UNIVERSE_MAX)
+            check_range(o, nm, getattr(self, nm), 0.0, 1.0)
+        check_range(o, "moderate_torque", self.moderate_torque, 0.0, UNIVERSE_MAX)
         check_choice(o, "initial_state", self.initial_state, ("dry", "wet", "ice"))
-        _check(o, "off_speed_mps", self.off_speed_mps, 0.0, 50.0)
-        _check(o, "noise_amplitude", self.noise_amplitude, 0.0, 0.5)
-        _check_int(o, "noise_seed", self.noise_seed, 0, 2**63 - 1)
-        _check(o, "rear_max_torque_nm", self.rear_max_torque_nm, 0.0, 1e5)
-        _check(o, "engage_slip", self.engage_slip, 0.0, 1.0)
+        check_range(o, "off_speed_mps", self.off_speed_mps, 0.0, 50.0)
+        check_range(o, "noise_amplitude", self.noise_amplitude, 0.0, 0.5)
+        check_int(o, "noise_seed", self.noise_seed, 0, 2**63 - 1)
+        check_range(o, "rear_max_torque_nm", self.rear_max_torque_nm, 0.0, 1e5)
+        check_range(o, "engage_slip", self.engage_slip, 0.0, 1.0)
         for nm in ("dry_torque_scale", "wet_torque_scale", "ice_torque_scale"):
-            _check(o, nm, getattr(self, nm), 0.01, 100.0)
-        _check_bools(o, self, ("adapt_radius",))
+            check_range(o, nm, getattr(self, nm), 0.01, 100.0)
+        check_bool(o, "adapt_radius", self.adapt_radius)
 
 
 FUZZY_MAUER_FULL_CAR: dict[str, object] = {
@@ -762,19 +749,19 @@ class MauerPiParams:
 
     def __post_init__(self) -> None:
         o = "MauerPiParams"
-        _check(o, "period_s", self.period_s, 1e-4, 0.1)
-        _check(o, "slip_ref", self.slip_ref, 0.0, 1.0)
-        _check(o, "kp_nm", self.kp_nm, 0.0, 1e7)
-        _check(o, "ti_s", self.ti_s, 1e-4, 100.0)
-        _check(o, "max_torque_nm", self.max_torque_nm, 1.0, 1e5)
-        _check(o, "off_speed_mps", self.off_speed_mps, 0.0, 50.0)
-        _check(o, "noise_amplitude", self.noise_amplitude, 0.0, 0.5)
-        _check_int(o, "noise_seed", self.noise_seed, 0, 2**63 - 1)
-        _check(o, "engage_slip", self.engage_slip, 0.0, 1.0)
-        _check(o, "front_torque_per_bar_nm", self.front_torque_per_bar_nm, 0.0, 1e4)
-        _check(o, "rear_torque_per_bar_nm", self.rear_torque_per_bar_nm, 0.0, 1e4)
-        _check(o, "windup_margin_bar", self.windup_margin_bar, 0.0, 1e3)
-        _check_bools(o, self, ("adapt_radius",))
+        check_range(o, "period_s", self.period_s, 1e-4, 0.1)
+        check_range(o, "slip_ref", self.slip_ref, 0.0, 1.0)
+        check_range(o, "kp_nm", self.kp_nm, 0.0, 1e7)
+        check_range(o, "ti_s", self.ti_s, 1e-4, 100.0)
+        check_range(o, "max_torque_nm", self.max_torque_nm, 1.0, 1e5)
+        check_range(o, "off_speed_mps", self.off_speed_mps, 0.0, 50.0)
+        check_range(o, "noise_amplitude", self.noise_amplitude, 0.0, 0.5)
+        check_int(o, "noise_seed", self.noise_seed, 0, 2**63 - 1)
+        check_range(o, "engage_slip", self.engage_slip, 0.0, 1.0)
+        check_range(o, "front_torque_per_bar_nm", self.front_torque_per_bar_nm, 0.0, 1e4)
+        check_range(o, "rear_torque_per_bar_nm", self.rear_torque_per_bar_nm, 0.0, 1e4)
+        check_range(o, "windup_margin_bar", self.windup_margin_bar, 0.0, 1e3)
+        check_bool(o, "adapt_radius", self.adapt_radius)
 
 
 MAUER_PI_FULL_CAR: dict[str, object] = {

@@ -64,7 +64,7 @@ class _SlipSensing:
         self.reset()
 
     @classmethod
-    def of(cls, params: Any) -> "_SlipSensing":
+    def of(cls, params: Any) -> _SlipSensing:
         """The front end configured from a params dataclass with the shared sensing fields."""
         return cls(period_s=params.period_s, adapt_radius=params.adapt_radius, engage_slip=params.engage_slip,
                    engage_decel_mps2=params.engage_decel_mps2, off_speed_mps=params.off_speed_mps)

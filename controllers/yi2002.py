@@ -80,8 +80,8 @@ rigid quarter car).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 from abs_mj.controllers.base import register
 from abs_mj.controllers.coordinator import AbsCoordinator

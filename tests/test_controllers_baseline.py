@@ -66,7 +66,7 @@ def test_coordinator_settings_live_in_their_own_block():
     _, co = make_controllers(off.config, n_wheels=4)
     assert co.params == CoordinatorParams(yaw_moment_delay=False) and co.period_s == 0.005
     with pytest.raises(ScenarioError, match=r"controller\.coordinator\.select_low: unknown field"):
-        split.replace(controller={"coordinator": {"select_low": True}})
+        build_parts(split.replace(controller={"coordinator": {"select_low": True}}))
     with pytest.raises(ScenarioError, match=r"controller\.coordinator\.select_low_rear"):
         build_parts(split.replace(controller={"params": {"select_low_rear": False}}))
 
