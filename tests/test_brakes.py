@@ -199,7 +199,7 @@ def test_none_follows_master_never_above():
     # the master ramps up; with None (inlet open) the wheel follows, never above master
     ped = Pedal(dt_s=DT)
     m = _modulator()
-    for k in range(2000):
+    for _k in range(2000):
         ped.step(demand=1.0)
         m.step(master_pressure_pa=ped.front_pressure_pa, command=None)
         assert m.pressure_pa <= ped.front_pressure_pa
@@ -245,7 +245,7 @@ def test_dead_time_delays_by_exact_steps(dead_s, dt_s):
         m.step(master_pressure_pa=100 * BAR, command=HOLD)
     p = m.pressure_pa
     history = []
-    for k in range(n + 5):
+    for _k in range(n + 5):
         m.step(master_pressure_pa=100 * BAR, command=DEC)
         history.append(m.pressure_pa)
     # the first n steps still apply HOLD, step n applies the first DECREASE
@@ -269,7 +269,7 @@ def test_brake_system_dead_time_and_initial_none():
     p = list(bs.pressure_pa)
     assert p[0] > 1 * BAR
     cmds = [DEC, HOLD, HOLD, HOLD]
-    for k in range(n):
+    for _k in range(n):
         bs.step(dt_s=dt, pedal=1.0, commands=cmds)
         assert bs.pressure_pa[0] == p[0]
     bs.step(dt_s=dt, pedal=1.0, commands=cmds)
@@ -422,7 +422,7 @@ def test_electric_motor_obeys_dash_eq17():
     omega = 60.0
     v = e.voltage_for_brake_torque_v(brake_torque_nm=1000.0, wheel_speed_rad_s=omega)
     prev_t = e.motor_torque_nm
-    for k in range(2000):
+    for _k in range(2000):
         e.step(voltage_v=v, wheel_speed_rad_s=omega)
         t = e.motor_torque_nm
         # eq. (17): V = (L/Km) dT/dt + (R/Km) T + Kb w, midpoint residual over the step

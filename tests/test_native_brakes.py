@@ -17,8 +17,7 @@ import pytest
 
 import abs_mj.brakes.native as brakes_mod
 import abs_mj.sim as sim_mod
-from abs_mj import scenarios
-from abs_mj import native
+from abs_mj import native, scenarios
 from abs_mj.brakes import (
     BrakeParams,
     ModulatorParams,
@@ -172,7 +171,7 @@ def test_controller_like_sequence_bit_identical(monkeypatch):
 def test_errors_are_the_same(monkeypatch):
     ref, nat = _pair(None, 4, 0.0005, monkeypatch)
     for bs in (ref, nat):
-        for k in range(300):
+        for _k in range(300):
             bs.step(dt_s=0.0005, pedal=0.8, commands=[ValveMode.HOLD, None, PressureDemand(1e6), None])
         with pytest.raises(ParameterError, match="pedal"):
             bs.step(dt_s=0.0005, pedal=1.5, commands=[None] * 4)
