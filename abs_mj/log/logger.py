@@ -64,7 +64,7 @@ _GEOM_CAPSULE = int(mujoco.mjtGeom.mjGEOM_CAPSULE)
 _GEOM_SPHERE = int(mujoco.mjtGeom.mjGEOM_SPHERE)
 _GEOM_ELLIPSOID = int(mujoco.mjtGeom.mjGEOM_ELLIPSOID)
 
-_BYTE_TEXT = [str(b) for b in range(256)]  # a CAN data byte as JSON (half the cost of str(b))
+_BYTE_TEXT = [str(b) for b in range(256)]  # a CAN data byte as JSON text
 
 
 def _pose(pos: Sequence[float], quat_wxyz: Sequence[float]) -> dict[str, Any]:
