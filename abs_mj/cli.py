@@ -180,6 +180,14 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0 if log.complete else 1
 
 
+def _cmd_recover(args: argparse.Namespace) -> int:
+    from abs_mj.log import recover
+
+    rec = recover(args.log, args.out)
+    print(rec.text())
+    return 0
+
+
 def _cmd_certify(args: argparse.Namespace) -> int:
     from abs_mj.regulation import certify
     rep = certify(args.controller, preset=args.preset,
@@ -306,6 +314,11 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("info", help="what a run log holds (topics, metadata, completeness)")
     p.add_argument("log")
     p.set_defaults(fn=_cmd_info)
+    p = sub.add_parser("recover", help="rewrite what a truncated or damaged log still holds into "
+                                       "a complete file, and say what was lost")
+    p.add_argument("log", help="the damaged MCAP log")
+    p.add_argument("out", help="the new MCAP file to write")
+    p.set_defaults(fn=_cmd_recover)
     p = sub.add_parser("certify", help="UN ECE R13-H Annex 6 checks for a controller: a pass/fail table")
     p.add_argument("controller", help="registered controller name (abs-mj list)")
     p.add_argument("--preset", default="auto", choices=("auto", "paper", "full_car"),

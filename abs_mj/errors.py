@@ -41,8 +41,8 @@ class LogFileError(AbsMjError, ValueError):
         self.problem = problem
         self.partial = partial
         readable = partial.describe() if partial is not None else "nothing"
-        hint = ("; read_run(..., allow_truncated=True) returns it"
-                if partial is not None and partial.n_messages else "")
+        hint = ("; read it anyway with --allow-truncated, or rewrite it whole with "
+                "`abs-mj recover LOG FIXED.mcap`" if partial is not None and partial.n_messages else "")
         super().__init__(f"{path}: {problem}; still readable: {readable}{hint}")
 
 
@@ -52,6 +52,19 @@ class TruncatedLogError(LogFileError):
 
 class CorruptLogError(LogFileError):
     """The file holds damaged data (bad magic, CRC mismatch, undecodable record or message)."""
+
+
+class UsageError(AbsMjError, ValueError):
+    """A command was given arguments that cannot work together (the message says which)."""
+
+
+class ReplayError(AbsMjError, ValueError):
+    """A log cannot be replayed (no scenario, no control steps, unknown controller...)."""
+
+
+class NativeUnsupported(AbsMjError, RuntimeError):
+    """The road or a friction model is of a kind the native (C) plant does not implement; the
+    run uses the Python plant instead."""
 
 
 def check_fields(obj: object, *, section: str, positive: "tuple[str, ...] | bool" = ()) -> None:

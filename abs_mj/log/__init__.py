@@ -8,7 +8,7 @@ described in ``docs/logging.md``; :func:`read_run` reads a log back, also one cu
 crash. :class:`McapCanWriter` and :class:`McapCanReader` are the python-can plugin.
 
 Modules: ``schema`` (JSON Schemas), ``encoding`` (JSON text), ``writer`` (the MCAP writer),
-``logger``, ``reader`` and ``canio`` (python-can).
+``logger``, ``reader``, ``recover`` (a damaged log rewritten whole) and ``canio`` (python-can).
 """
 
 from __future__ import annotations
@@ -18,11 +18,12 @@ from abs_mj.log.canio import McapCanReader, McapCanWriter
 from abs_mj.log.encoding import decode_measurement, dumps, encode_measurement
 from abs_mj.log.logger import McapLogger, model_file
 from abs_mj.log.reader import RunLog, read_run
+from abs_mj.log.recover import Recovery, recover
 from abs_mj.log.schema import TOPICS
 from abs_mj.log.writer import DEFAULT_CHUNK_SIZE, ZSTD_LEVEL, software_versions
 
 __all__ = [
     "CorruptLogError", "DEFAULT_CHUNK_SIZE", "LogFileError", "McapCanReader", "McapCanWriter",
-    "McapLogger", "RunLog", "TOPICS", "TruncatedLogError", "ZSTD_LEVEL", "decode_measurement",
-    "dumps", "encode_measurement", "model_file", "read_run", "software_versions",
+    "McapLogger", "Recovery", "RunLog", "TOPICS", "TruncatedLogError", "ZSTD_LEVEL", "decode_measurement",
+    "dumps", "encode_measurement", "model_file", "read_run", "recover", "software_versions",
 ]
