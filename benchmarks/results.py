@@ -51,6 +51,11 @@ BLOCKS = (
 )
 
 
+def _shown(block: Block) -> str:
+    """The command as the docs show it (without the generator's own CSV output file)."""
+    return " ".join(block.args).replace(" --out MATRIX_CSV", "")
+
+
 def _run(block: Block, csv_dir: Path) -> str:
     args = [a.replace("MATRIX_CSV", str(csv_dir / "matrix.csv")) for a in block.args]
     t0 = time.perf_counter()
@@ -62,10 +67,8 @@ def _run(block: Block, csv_dir: Path) -> str:
     if proc.returncode not in (0, 1) or not proc.stdout.strip():
         raise SystemExit(f"results: `abs-mj {' '.join(args)}` failed:\n{proc.stderr}")
     out = proc.stdout.rstrip("\n")
-    shown = " ".join(a for a in block.args if a != "MATRIX_CSV")
-    shown = shown.replace(" --out", "")
     if block.fenced:
-        return f"```\n$ abs-mj {shown}\n{out}\n```"
+        return f"```\n$ abs-mj {_shown(block)}\n{out}\n```"
     return out
 
 
@@ -85,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.list:
         for b in BLOCKS:
-            print(f"{b.name:28s} abs-mj {' '.join(a for a in b.args if a != 'MATRIX_CSV')}")
+            print(f"{b.name:28s} abs-mj {_shown(b)}")
         return 0
     names = {b.name for b in BLOCKS}
     unknown = set(args.only or ()) - names
