@@ -50,7 +50,7 @@ from abs_mj import native
 from abs_mj import plant as plant_mod
 from abs_mj import road as road_mod
 from abs_mj import tyre as tyre_mod
-from abs_mj.errors import SimulationError
+from abs_mj.errors import NativeUnsupported, SimulationError
 from abs_mj.plant import Plant
 from abs_mj.road import Road
 from abs_mj.tyre import FrictionModel
@@ -58,10 +58,6 @@ from abs_mj.tyre_force import AeroParams, SurfaceConstants, TyreParams
 
 __all__ = ["NativePlant", "is_native", "native_available", "native_unavailable_reason",
            "NativeUnsupported"]
-
-
-class NativeUnsupported(Exception):
-    """The road or a friction model is of a kind the C code does not implement."""
 
 
 def native_available() -> bool:

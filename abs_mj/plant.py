@@ -73,6 +73,9 @@ class Plant:
     ``slip_x``, ``slip_y``, ``omega_radps``, ``radius_m``, ``surface``) for logging.
     """
 
+    WHEEL_BLOCK_FIELDS: tuple[str, ...] = ()
+    """Names of the per-wheel arrays kept as rows of one block (``wheel_block``); none here."""
+
     def __init__(self, *, model: mujoco.MjModel, data: mujoco.MjData, road: Road,
                  surfaces: Sequence[FrictionModel], tyre: TyreParams, aero: AeroParams,
                  load_transfer_h_over_l: float = 0.0) -> None:
@@ -165,6 +168,10 @@ class Plant:
             mujoco.mj_step(m, self.data)
         finally:
             self._armed = False
+
+    def quiet_steps(self, brake_addr: int, target_pa: float, n: int) -> int:
+        """Steps taken in one native call: none for the Python plant (the run loop steps it)."""
+        return 0
 
     def forward(self) -> None:
         """Recompute forces for the current state without advancing any tyre state."""

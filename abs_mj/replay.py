@@ -2,9 +2,8 @@
 
 * :func:`check` -- open-loop replay: fresh controllers built from the stored scenario are fed the
   logged measurements (``/controller``: what each controller saw at each control instant) and their
-  commands must equal the logged ones, frame for frame. When the log has CAN frames and the CAN
-  bridge offers ``can_bridge.replay_measurements(scenario, frames, wheels)`` (an iterable of
-  ``(t_s, measurements, due)``), the measurements are decoded from the frames instead.
+  commands must equal the logged ones, frame for frame. When the log has CAN frames, the logged
+  frames are fed to fresh controller nodes instead, which decode the measurements themselves.
 * :func:`rerun` -- closed-loop: the stored scenario is simulated again, logged to memory, and every
   message of every topic is compared with the file (on the same machine and versions: identical).
 * :func:`compare` -- two logs side by side: metrics and the largest signal differences.
@@ -21,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from abs_mj.errors import AbsMjError
+from abs_mj.errors import AbsMjError, ReplayError
 from abs_mj.interfaces import COMMAND_KINDS, encode_command
 from abs_mj.log import McapLogger, RunLog, decode_measurement, read_run, software_versions
 from abs_mj.log import model_file as _model_file
@@ -35,8 +34,6 @@ IGNORED_PATHS = frozenset({".metrics.can.channel"})
 """... and paths (the CAN bridge's virtual channel name holds the process id)."""
 
 
-class ReplayError(AbsMjError, ValueError):
-    """A log cannot be replayed (no scenario, no control steps, unknown controller...)."""
 
 
 def scenario_wheels(scenario: Any) -> tuple[str, ...]:
@@ -136,8 +133,8 @@ def _logged_steps(log: RunLog) -> Iterable[tuple[float, list[Any], list[bool], l
 def check(log: RunLog | str, *, source: str = "auto") -> CheckResult:
     """Feed the logged measurements to fresh controllers; compare their commands with the logged ones.
 
-    ``source``: "measurements", "can" (decode the logged CAN frames; needs
-    ``can_bridge.replay_measurements``) or "auto" (CAN when possible, else measurements).
+    ``source``: "measurements", "can" (fresh controller nodes decode the logged CAN frames) or
+    "auto" (CAN when the log has frames, else measurements).
     """
     if isinstance(log, str):
         log = read_run(log)
@@ -205,12 +202,9 @@ def check(log: RunLog | str, *, source: str = "auto") -> CheckResult:
 def _can_nodes(log: RunLog, scenario: Any) -> tuple[Any, list[Any], Any]:
     """Fresh CAN controller nodes, built as the run's CAN path built them (not on a bus: their
     command frames go to a collector)."""
-    from abs_mj.replay import can_control_path
-    try:
-        from abs_mj.can_bridge.nodes import ControllerNode, Port
-        from abs_mj.can_bridge.dbc import Codec
-    except ImportError as exc:
-        raise ReplayError(f"{log.path}: the run used the CAN bridge, which cannot be imported here: {exc}") from None
+    from abs_mj.can_bridge.dbc import Codec
+    from abs_mj.can_bridge.nodes import ControllerNode, Port
+
     path = can_control_path(scenario)
     if path is None:
         raise ReplayError(f"{log.path}: the stored scenario has no [can] enabled = true, but the run used the CAN path")

@@ -37,7 +37,7 @@ from abs_mj.driver import LaneKeepingDriver, LaneKeepParams
 from abs_mj.errors import ScenarioError, SimulationError
 from abs_mj.interfaces import ControlPath, RunObserver, Snapshot
 from abs_mj.metrics import compute_metrics
-from abs_mj.native_plant import NativePlant
+from abs_mj.native_plant import NativePlant, is_native
 from abs_mj.plant import Plant, assert_finite
 from abs_mj.scenario import Scenario
 
@@ -257,8 +257,7 @@ class Simulation:
             n_ctl = max(1, int(control.call_every_steps))
             # Quiet steps (nothing but brakes and plant act) run in one C call when both are native;
             # energy accounting integrates every step in Python, so it keeps the Python loop.
-            quiet = (not accounting and getattr(brakes, "is_native", False)
-                     and callable(getattr(plant, "quiet_steps", None)))
+            quiet = not accounting and brakes.is_native and is_native(plant)
             k = 0
             try:
                 while k <= max_steps:
@@ -458,9 +457,9 @@ class _Recorder:
         self._scal = np.zeros((capacity, len(self.SCALARS)))
         self.s = {k: self._scal[:, j] for j, k in enumerate(self.SCALARS)}
         self.w = {k: np.zeros((capacity, n_wheels)) for k in self.WHEEL}
-        fields = tuple(getattr(plant, "WHEEL_BLOCK_FIELDS", ()))
+        fields = plant.WHEEL_BLOCK_FIELDS if plant is not None else ()
         self._block: np.ndarray | None = None
-        if all(k in fields for k in self._FROM_PLANT) and len(getattr(plant, "wheels", ())) == n_wheels:
+        if all(k in fields for k in self._FROM_PLANT) and plant is not None and len(plant.wheels) == n_wheels:
             self._block = np.zeros((capacity, len(fields), n_wheels))
             for k in self._FROM_PLANT:
                 self.w[k] = self._block[:, fields.index(k), :]

@@ -41,6 +41,18 @@ def pytest_configure(config: pytest.Config) -> None:
         config.option.markexpr = ""  # lifts the default -m 'not slow' of pyproject's addopts
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _work_in_a_temporary_folder(tmp_path_factory: pytest.TempPathFactory):
+    """Runs write runs/ and MuJoCo writes MUJOCO_LOG.TXT into the working folder: make it a
+    temporary one, so the suite leaves the checkout as it found it."""
+    import os
+
+    old = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("cwd"))
+    yield
+    os.chdir(old)
+
+
 @pytest.fixture
 def scenario_factory():
     return make_scenario

@@ -28,7 +28,7 @@ def _frames_recorder():
 # the main result
 
 
-def test_split_mu_stop_over_can_against_direct(capsys):
+def test_split_mu_stop_over_can_against_direct():
     """split_mu_100 with the rule-based ABS: all four controllers on CAN frames vs in-process.
 
     The CAN run differs from the direct one by what the bus does to the data: wheel speeds every
@@ -93,13 +93,13 @@ def test_split_mu_stop_over_can_against_direct(capsys):
         assert rx["handler_error"] == 0
     assert any(c is not None for a in path.hu.audit for c in a[3])  # the ABS did intervene
     assert_path_safe(path)
-    with capsys.disabled():
-        print(f"\n[can split-mu] stopping distance CAN {d_can:.2f} m, direct {d_dir:.2f} m "
-              f"({100 * (d_can - d_dir) / d_dir:+.1f} %), direct+estimator {d_est:.2f} m, CAN matched to "
-              f"direct {d_match:.2f} m ({100 * (d_match - d_est) / d_est:+.1f} %); "
-              f"{rep['frames_total']} frames in {t_brake:.3f} s = {rep['bus_load_frames_per_s']:.0f} frames/s, "
-              f"{rep['bus_load_percent']:.1f} % of 500 kbit/s; latency fl mean {1e3 * rep['latency']['fl']['mean_s']:.2f} ms "
-              f"(min {1e3 * rep['latency']['fl']['min_s']:.1f}, max {1e3 * rep['latency']['fl']['max_s']:.1f})")
+    # captured: pytest shows these figures when the test fails
+    print(f"\n[can split-mu] stopping distance CAN {d_can:.2f} m, direct {d_dir:.2f} m "
+          f"({100 * (d_can - d_dir) / d_dir:+.1f} %), direct+estimator {d_est:.2f} m, CAN matched to "
+          f"direct {d_match:.2f} m ({100 * (d_match - d_est) / d_est:+.1f} %); "
+          f"{rep['frames_total']} frames in {t_brake:.3f} s = {rep['bus_load_frames_per_s']:.0f} frames/s, "
+          f"{rep['bus_load_percent']:.1f} % of 500 kbit/s; latency fl mean {1e3 * rep['latency']['fl']['mean_s']:.2f} ms "
+          f"(min {1e3 * rep['latency']['fl']['min_s']:.1f}, max {1e3 * rep['latency']['fl']['max_s']:.1f})")
 
 
 # ------------------------------------------------------------------------------------------------

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("matplotlib", reason="abs-mj report needs matplotlib")
 
 from abs_mj import scenarios
 from abs_mj import cli, report, scene
