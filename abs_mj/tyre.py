@@ -258,15 +258,12 @@ class YiBurckhardt(FrictionModel):
 
 
 # --------------------------------------------------------------------------------------------
-# Surfaces (docs/reference.md, "Tyre-road friction": dry asphalt and wet cobblestone confirmed
-# by the seeds, the others marked "check")
+# Surfaces
 # --------------------------------------------------------------------------------------------
 
-#: Burckhardt surface table (Burckhardt 1993 via Kiencke & Nielsen; docs/reference.md).
-#: Peak slip / peak mu / mu(1): dry asphalt 0.17 / 1.17 / 0.76, wet asphalt 0.13 / 0.80 / 0.51,
-#: dry concrete 0.16 / 1.09 / 0.66, dry cobblestone 0.40 / 1.00 / 0.70, wet cobblestone
-#: 0.14 / 0.38 / 0.28 (Li 2020 Table 2; Li's text says the peak is at 0.18, but eq. (7) with
-#: these constants peaks at 0.14), snow 0.06 / 0.19 / 0.13, ice - / 0.05 / 0.05.
+#: Burckhardt surface table (Burckhardt 1993 via Kiencke & Nielsen): C1, C2, C3 per surface.
+#: Sources, peak slips and peak mu: docs/reference.md, "Tyre-road friction" (wet cobblestone is
+#: Li 2020 Table 2; dry asphalt and wet cobblestone confirmed by the seeds, the rest "check").
 SURFACES: Mapping[str, Burckhardt] = MappingProxyType(
     {
         "dry_asphalt": Burckhardt(1.2801, 23.99, 0.52, name="dry_asphalt"),

@@ -40,11 +40,8 @@ PAPER_ICE_T0_S, PAPER_ICE_T1_S = 0.5, 1.0  # Mauer Figs. 12/13: "ice between 0.5
 SMOOTH = "mauer1995_fig12_smooth_ice"
 ROUGH_FUZZY = "mauer1995_fig17_rough_ice_fuzzy"
 ROUGH_PI = "mauer1995_fig16_rough_ice_pi"
-"""Fig. 16: the rough-road scenario of Fig. 17 with the PI controller. Not a registered scenario
-file: the project's scenario-suite invariant "MFDD < (mu_peak + f_r) g + drag" does not hold for a
-PI that uses the full 1500 N m on this quarter car (measured MFDD 11.2 m/s^2 against a bound of
-10.1), because the plant adds Mauer's load transfer F_B h / L to the wheel load without the mass
-that carries it (a quarter car then brakes at up to mu g / (1 - mu h / L)). See the report."""
+"""Fig. 16: the rough-road scenario of Fig. 17 with the PI controller, built here from that file
+(not a registered scenario), so that the two runs differ in the controller only."""
 PI_SETUP = {"name": "pi_slip", "params": {"output": "torque", "target_slip": 0.08}}
 """Mauer's comparison PI (sec. VI): the project's pi_slip (controllers/slip.py) in Mauer's set-up:
 torque demand to the quantising actuator, reference slip 8 % (the dry optimum of Mauer's tyre)."""

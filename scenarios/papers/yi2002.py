@@ -1,8 +1,8 @@
 """Yi, Alvarez, Horowitz 2002: underestimation of the peak friction and peak slip, reproduced.
 
-The paper (docs/reference.md, "Seed papers") reports no tables of results, only figures of one emergency stop (Figs. 5-8)
-and of the estimated friction curve with right and wrong initial conditions (Fig. 9), and the claim
-of Theorems 1-2: with the initial parameter errors signed as in Lemma 4, the estimates of the peak
+The paper (docs/reference.md, "Seed papers") reports no tables of results, only figures of one
+emergency stop (Figs. 5-8) and of the estimated friction curve with right and wrong initial
+conditions (Fig. 9), and the claim of Theorems 1-2: with the initial parameter errors signed as in Lemma 4, the estimates of the peak
 slip and the peak friction stay at or below the true values; with persistent excitation they
 converge.  The rows below put our figures beside those claims ("theirs" is the bound the paper
 states, or None where it gives no number; the note says what the paper shows).
