@@ -1,4 +1,4 @@
-"""Build hook of abs-mj: compiles the native force path (issue 7). Metadata is in pyproject.toml.
+"""Build hook of abs-mj: compiles the native force path. Metadata is in pyproject.toml.
 
 ``pip install -e .`` (or any pip install / wheel build) compiles ``abs_mj/native/abs_native.c``
 with the machine's C compiler into ``abs_mj/native/_abs_native<EXT_SUFFIX>``, a plain shared

@@ -1,4 +1,4 @@
-"""Cost of every layer of abs-mj against bare MuJoCo (issue 7). A script, not a timed test.
+"""Cost of every layer of abs-mj against bare MuJoCo. A script, not a timed test.
 
     python benchmarks/bench.py [--model car|quarter_rigid|quarter_mauer] [--seconds 2] [--repeat 3]
 
@@ -12,7 +12,7 @@ On the same model and the same number of physics steps, one after the other:
    per step: what the run loop does between its control and log instants);
 3. the full run, ``abs_mj.sim.Simulation(...).run()`` (brake hydraulics, controller, recorder,
    metrics): with the Python plant, then with the native plant;
-4. (full car) what issue 7 calls the full run: four rule_based controllers over the CAN bridge
+4. (full car) the full run: four rule_based controllers over the CAN bridge
    with MCAP logging on, on split mu; and the same over CAN without MCAP, and in-process with MCAP;
 
 each as wall time per simulated second, steps per second, real-time factor and ratio to (1). Then
@@ -228,7 +228,7 @@ def time_full(scenario, plant_cls, repeat) -> tuple[float, float, bool]:
 
 
 def time_can_mcap(seconds: float, repeat: int, tmpdir: str) -> tuple[float, float, float, float]:
-    """Layer (4), what issue 7 calls the full run: four rule_based controllers over the CAN bridge
+    """Layer (4), the full run: four rule_based controllers over the CAN bridge
     with MCAP logging on, on split mu. Returns (wall CAN+MCAP, wall CAN only, wall direct+MCAP,
     simulated seconds), best of repeat."""
     from abs_mj import scenarios

@@ -1,4 +1,4 @@
-"""CAN bridge between the plant and the controllers (issue 4).
+"""CAN bridge between the plant and the controllers.
 
 Controllers see the car only through frames on a python-can bus, defined by ``abs_mj.dbc`` and
 encoded / decoded with cantools: a sensor node (wheel speeds, accelerometer, yaw rate), one

@@ -92,7 +92,7 @@ def test_build_up_time_matches_li_eq17(pm_bar):
 
 
 def test_build_up_time_is_passenger_car_like():
-    # Bosch figure (REFERENCE.md): about 0.36 s; Li's law read in bar gives 0.31 s at 150 bar.
+    # Bosch figure (docs/reference.md): about 0.36 s; Li's law read in bar gives 0.31 s at 150 bar.
     t = _build_up_time(150 * BAR)
     assert 0.25 < t < 0.45
     assert t == pytest.approx(0.310, abs=0.002)

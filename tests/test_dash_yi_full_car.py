@@ -1,6 +1,6 @@
 """smc_dash, yi_adaptive and yi_ideal_peak_slip on the full car with their ``full_car`` presets
-(issue 3): no wheel lock above 15 km/h on the homogeneous roads, a stop on all six scenarios, no
-spin on split mu; and (issue: robustness sweep) no lock above 15 km/h on the homogeneous roads from
+: no wheel lock above 15 km/h on the homogeneous roads, a stop on all six scenarios, no
+spin on split mu; and no lock above 15 km/h on the homogeneous roads from
 50 and 130 km/h as well. The runs use the scenario's default preset resolution (``auto`` -> ``full_car``
 on the car), so the test fails if a preset is lost or broken."""
 

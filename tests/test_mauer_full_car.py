@@ -1,5 +1,5 @@
 """Mauer 1995's controllers (fuzzy_mauer, mauer_pi) on the full car with their ``full_car`` preset
-(resolved by ``controller.preset = "auto"``, no params passed): issue 3's criterion on the
+(resolved by ``controller.preset = "auto"``, no params passed): the full-car criterion on the
 straight-line, mu-jump and split-mu scenarios of docs/matrix.csv, and the same no-lock criterion on
 the three surfaces at 50 and 130 km/h (the robustness sweep's speeds the 100 km/h rows do not show)."""
 

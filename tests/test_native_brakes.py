@@ -1,4 +1,4 @@
-"""The native (C) brake hydraulics against the Python reference (issue 7).
+"""The native (C) brake hydraulics against the Python reference.
 
 ``BrakeSystem`` runs Pedal.step and every wheel's HydraulicModulator (with its dead-time ring
 buffer) in C for the hydraulic actuator without regen; everything else stays in Python. Here the

@@ -1,4 +1,4 @@
-"""The native (C) force path against the Python reference (issue 7).
+"""The native (C) force path against the Python reference.
 
 Whole runs: the same scenarios through ``abs_mj.sim.Simulation`` with the Python ``Plant`` and with
 ``NativePlant``, covering every friction model (Burckhardt with C4 and C5, Yi-Burckhardt, Yi

@@ -1,4 +1,4 @@
-"""The plant proofs of issue 2, each against something independent of the simulation.
+"""The plant proofs, each against something independent of the simulation.
 
 (1) coast-down against the closed-form solution of m_eff dv/dt = -(f_r m g + c v^2);
 (2) locked wheels against v0^2 / (2 mu_locked g);

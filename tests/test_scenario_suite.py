@@ -139,7 +139,7 @@ def test_not_toml_and_missing_file(tmp_path):
         scenarios.load(_write(tmp_path, "name = \n"))
     with pytest.raises(ScenarioError, match="no such scenario file"):
         scenarios.load(tmp_path / "nope.toml")
-    with pytest.raises(ScenarioError, match="registered"):
+    with pytest.raises(ScenarioError, match="abs-mj list"):
         scenarios.load("no_such_scenario")
 
 

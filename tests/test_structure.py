@@ -4,6 +4,7 @@ the run loop, and what is installed is one package, abs_mj."""
 from __future__ import annotations
 
 import ast
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -79,9 +80,16 @@ def test_module_graph_command_prints_and_checks():
 
 
 def test_a_built_wheel_has_one_top_level_package(tmp_path):
-    """pip builds the wheel as a user's install would (compiling the native library)."""
+    """pip builds the wheel as a user's install would (compiling the native library), from a copy
+    of the tracked files, so that the build leaves nothing in the checkout."""
+    files = subprocess.run(["git", "ls-files"], capture_output=True, text=True, cwd=ROOT, check=True)
+    src = tmp_path / "src"
+    for name in files.stdout.splitlines():
+        if (ROOT / name).is_file():
+            (src / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, src / name)
     out = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path),
-                          str(ROOT)], capture_output=True, text=True)
+                          str(src)], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr[-2000:]
     (wheel,) = tmp_path.glob("abs_mj-*.whl")
     names = zipfile.ZipFile(wheel).namelist()

@@ -31,7 +31,7 @@ from abs_mj.tyre import (
     yi_peak,
 )
 
-# REFERENCE.md "Tyre-road friction" table: s_opt, mu_max, mu(s=1), two decimals.
+# docs/reference.md, tyre-road friction table: s_opt, mu_max, mu(s=1), two decimals.
 REFERENCE_TABLE = {
     "dry_asphalt": (1.2801, 23.99, 0.52, 0.17, 1.17, 0.76),
     "wet_asphalt": (0.857, 33.822, 0.347, 0.13, 0.80, 0.51),
