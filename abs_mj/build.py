@@ -34,13 +34,16 @@ class Parts:
     can: can_bridge.CanConfig
 
 
-def _surface_model(name: str, custom: Mapping[str, Any], *, speed_term: bool, load_term: bool,
-                   where: str) -> tyre_mod.FrictionModel:
+def _surface_model(
+    name: str, custom: Mapping[str, Any], *, speed_term: bool, load_term: bool, where: str
+) -> tyre_mod.FrictionModel:
     if name in custom:
         spec = custom[name]
         if not isinstance(spec, Mapping):
-            raise ScenarioError(f"{where}.surfaces.{name}: expected a table like "
-                                f"{{model = \"rational\", mu_peak = 0.6, slip_peak = 0.4}}")
+            raise ScenarioError(
+                f"{where}.surfaces.{name}: expected a table like "
+                f'{{model = "rational", mu_peak = 0.6, slip_peak = 0.4}}'
+            )
         try:
             model = tyre_mod.model_from_config(spec)
         except ParameterError as exc:
@@ -49,11 +52,13 @@ def _surface_model(name: str, custom: Mapping[str, Any], *, speed_term: bool, lo
         try:
             model = tyre_mod.surface(name)
         except ParameterError as exc:
-            raise ScenarioError(f"{where}: road surface {name!r}: {exc}; or define it under [surfaces.{name}]"
-                                ) from None
+            raise ScenarioError(
+                f"{where}: road surface {name!r}: {exc}; or define it under [surfaces.{name}]"
+            ) from None
     if isinstance(model, tyre_mod.Burckhardt) and (not speed_term or not load_term):
-        model = dataclasses.replace(model, c4=model.c4 if speed_term else 0.0,
-                                    c5=model.c5 if load_term else 0.0)
+        model = dataclasses.replace(
+            model, c4=model.c4 if speed_term else 0.0, c5=model.c5 if load_term else 0.0
+        )
     elif isinstance(model, tyre_mod.YiBurckhardt) and not speed_term:
         model = dataclasses.replace(model, c4=0.0)
     return model
@@ -78,25 +83,44 @@ def _build_parts(scenario: Scenario) -> Parts:
     cfg = scenario.config
     road = road_mod.make_road(cfg["road"], where=f"{src}: road")
     sim = cfg["sim"]
-    surfaces = tuple(_surface_model(n, cfg["surfaces"], speed_term=sim["friction_speed_term"],
-                                    load_term=sim["friction_load_term"], where=src)
-                     for n in road.friction.surfaces)
+    surfaces = tuple(
+        _surface_model(
+            n,
+            cfg["surfaces"],
+            speed_term=sim["friction_speed_term"],
+            load_term=sim["friction_load_term"],
+            where=src,
+        )
+        for n in road.friction.surfaces
+    )
     for extra in cfg["surfaces"]:
         if extra not in road.friction.surfaces:
-            raise ScenarioError(f"{src}: surfaces.{extra}: defined but not used by road.friction "
-                                f"(uses {list(road.friction.surfaces)})")
+            raise ScenarioError(
+                f"{src}: surfaces.{extra}: defined but not used by road.friction "
+                f"(uses {list(road.friction.surfaces)})"
+            )
     vehicle = cfg["vehicle"]
     brake_params = brakes_mod.make_brakes(cfg["brakes"], where=src)
     try:
         preset = controller_preset(cfg)
     except ParameterError as exc:
         raise ScenarioError(f"{src}: {exc}") from None
-    controller_registry.make(cfg["controller"]["name"], params=cfg["controller"]["params"], preset=preset,
-                             where=f"{src}: controller")
+    controller_registry.make(
+        cfg["controller"]["name"],
+        params=cfg["controller"]["params"],
+        preset=preset,
+        where=f"{src}: controller",
+    )
     controller_registry.coordinator_params(cfg["controller"]["coordinator"], f"{src}: controller")
-    return Parts(model_file=str(model_path(vehicle["model"])), road=road, surfaces=surfaces,
-                 tyre=TyreParams(**cfg["tyre"]), aero=AeroParams(**cfg["aero"]), brake_params=brake_params,
-                 can=can_bridge.validate(cfg["can"], where=f"{src}: can"))
+    return Parts(
+        model_file=str(model_path(vehicle["model"])),
+        road=road,
+        surfaces=surfaces,
+        tyre=TyreParams(**cfg["tyre"]),
+        aero=AeroParams(**cfg["aero"]),
+        brake_params=brake_params,
+        can=can_bridge.validate(cfg["can"], where=f"{src}: can"),
+    )
 
 
 def calibrated_radius_m(*, model: mujoco.MjModel, tyre: TyreParams, n_wheels: int) -> float:
@@ -107,45 +131,59 @@ def calibrated_radius_m(*, model: mujoco.MjModel, tyre: TyreParams, n_wheels: in
     return tyre.unloaded_radius_m - mass * 9.81 / (n_wheels * tyre.vertical_stiffness_n_per_m)
 
 
-def inertial_overrides(vehicle: Mapping[str, Any], *, where: str
-                        ) -> tuple[dict[str, float], dict[str, tuple[float, float, float]]]:
+def inertial_overrides(
+    vehicle: Mapping[str, Any], *, where: str
+) -> tuple[dict[str, float], dict[str, tuple[float, float, float]]]:
     """Body mass / inertia overrides a scenario asks for (quarter_rigid: m and J of a paper)."""
     masses: dict[str, float] = {}
     inertias: dict[str, tuple[float, float, float]] = {}
     m, j = vehicle["quarter_mass_kg"], vehicle["wheel_inertia_kgm2"]
     if (m or j) and vehicle["model"] != "quarter_rigid":
-        raise ScenarioError(f"{where}: vehicle.quarter_mass_kg / wheel_inertia_kgm2 apply to "
-                            f"model 'quarter_rigid' only, not {vehicle['model']!r}")
+        raise ScenarioError(
+            f"{where}: vehicle.quarter_mass_kg / wheel_inertia_kgm2 apply to "
+            f"model 'quarter_rigid' only, not {vehicle['model']!r}"
+        )
     if m:
         if m <= 1.0:
-            raise ScenarioError(f"{where}: vehicle.quarter_mass_kg: must exceed the wheel's 1 kg, got {m}")
+            raise ScenarioError(
+                f"{where}: vehicle.quarter_mass_kg: must exceed the wheel's 1 kg, got {m}"
+            )
         masses["chassis"] = m - 1.0  # quarter_car_rigid.xml: the wheel body carries 1 kg of m
     if j:
         inertias["wheel_fl"] = (0.5 * j, j, 0.5 * j)
     return masses, inertias
 
 
-
-
 def controller_preset(cfg: Mapping[str, Any]) -> str:
     """The controller preset a scenario config runs with (``auto`` resolved by the vehicle model)."""
-    return controller_registry.resolve_preset(cfg["controller"]["preset"], vehicle_model=cfg["vehicle"]["model"])
+    return controller_registry.resolve_preset(
+        cfg["controller"]["preset"], vehicle_model=cfg["vehicle"]["model"]
+    )
 
 
-def make_controllers(cfg: Mapping[str, Any], *, n_wheels: int,
-                     torque_gain_nm_per_pa: Sequence[float] | None = None) -> tuple[list[Any], Any]:
+def make_controllers(
+    cfg: Mapping[str, Any], *, n_wheels: int, torque_gain_nm_per_pa: Sequence[float] | None = None
+) -> tuple[list[Any], Any]:
     """The scenario's per-wheel controllers and its vehicle-level coordinator (or None), with the
     preset and params of ``cfg["controller"]``. ``torque_gain_nm_per_pa``: the brake calibration
     per wheel (BrakeSystem.torque_gain_nm_per_pa); None takes it from ``cfg["brakes"]``."""
     ctrl = cfg["controller"]
     preset = controller_preset(cfg)
     if torque_gain_nm_per_pa is None:
-        torque_gain_nm_per_pa = brakes_mod.wheel_torque_gains(brakes_mod.make_brakes(cfg["brakes"], where="brakes"),
-                                                              n_wheels=n_wheels)
-    cs = [controller_registry.make(ctrl["name"], params=ctrl["params"], preset=preset) for _ in range(n_wheels)]
-    coord = controller_registry.make_coordinator(ctrl["name"], params=ctrl["params"], preset=preset,
-                                                 coordinator=ctrl.get("coordinator"),
-                                                 torque_gain_nm_per_pa=torque_gain_nm_per_pa)
+        torque_gain_nm_per_pa = brakes_mod.wheel_torque_gains(
+            brakes_mod.make_brakes(cfg["brakes"], where="brakes"), n_wheels=n_wheels
+        )
+    cs = [
+        controller_registry.make(ctrl["name"], params=ctrl["params"], preset=preset)
+        for _ in range(n_wheels)
+    ]
+    coord = controller_registry.make_coordinator(
+        ctrl["name"],
+        params=ctrl["params"],
+        preset=preset,
+        coordinator=ctrl.get("coordinator"),
+        torque_gain_nm_per_pa=torque_gain_nm_per_pa,
+    )
     return cs, coord
 
 

@@ -13,7 +13,13 @@ import can
 import pytest
 
 from abs_mj.can_bridge import dbc
-from abs_mj.can_bridge.bus import close_bus, new_channel_name, open_bus, open_buses, open_virtual_channels
+from abs_mj.can_bridge.bus import (
+    close_bus,
+    new_channel_name,
+    open_bus,
+    open_buses,
+    open_virtual_channels,
+)
 from abs_mj.can_bridge.config import validate
 from abs_mj.can_bridge.dbc import Codec
 from abs_mj.can_bridge.nodes import is_release
@@ -35,24 +41,41 @@ def scenario_wheels(scenario: Any) -> tuple[str, ...]:
     return dbc.WHEEL_KEYS if scenario.config["vehicle"]["model"] == "car" else ("fl",)
 
 
-def build_path(scenario: Any, spec: Mapping[str, Any] | None = None, *, log_file: str | None = None,
-               frame_listeners: Sequence[Any] = (), seed: int | None = None) -> CanControlPath:
+def build_path(
+    scenario: Any,
+    spec: Mapping[str, Any] | None = None,
+    *,
+    log_file: str | None = None,
+    frame_listeners: Sequence[Any] = (),
+    seed: int | None = None,
+) -> CanControlPath:
     """The CAN path for a scenario, with its controllers built from the registry."""
     from abs_mj.build import controller_preset, make_controllers
     from abs_mj.tyre_force import TyreParams
 
-    cfg = validate(scenario.config.get("can", {}) if spec is None else spec, where=f"{scenario.source}: can")
+    cfg = validate(
+        scenario.config.get("can", {}) if spec is None else spec, where=f"{scenario.source}: can"
+    )
     wheels = scenario_wheels(scenario)
     ctrls, coord = make_controllers(scenario.config, n_wheels=len(wheels))
-    return make_control_path(config=cfg, controllers=ctrls, coordinator=coord, wheels=wheels,
-                             physics_dt_s=scenario.config["sim"]["physics_dt_s"],
-                             nominal_radius_m=TyreParams(**scenario.config["tyre"]).unloaded_radius_m,
-                             seed=scenario.config["sim"]["seed"] if seed is None else seed,
-                             log_file=log_file, frame_listeners=frame_listeners,
-                             preset=controller_preset(scenario.config), where=f"{scenario.source}: can")
+    return make_control_path(
+        config=cfg,
+        controllers=ctrls,
+        coordinator=coord,
+        wheels=wheels,
+        physics_dt_s=scenario.config["sim"]["physics_dt_s"],
+        nominal_radius_m=TyreParams(**scenario.config["tyre"]).unloaded_radius_m,
+        seed=scenario.config["sim"]["seed"] if seed is None else seed,
+        log_file=log_file,
+        frame_listeners=frame_listeners,
+        preset=controller_preset(scenario.config),
+        where=f"{scenario.source}: can",
+    )
 
 
-def run_can(scenario: Any, spec: Mapping[str, Any] | None = None, *, audit: bool = False, **kw: Any) -> tuple[Any, CanControlPath]:
+def run_can(
+    scenario: Any, spec: Mapping[str, Any] | None = None, *, audit: bool = False, **kw: Any
+) -> tuple[Any, CanControlPath]:
     """Run ``scenario`` with the CAN path; returns (result, path). ``audit``: record every node
     decision and every hydraulic-unit output (``path.hu.audit``, ``node.decisions``)."""
     from abs_mj.sim import Simulation
@@ -86,14 +109,23 @@ class Bench:
             close_bus(b)
         self._other = []
 
-    def __enter__(self) -> "Bench":
+    def __enter__(self) -> Bench:
         return self
 
     def __exit__(self, *exc: Any) -> None:
         self.close()
 
-    def send(self, name: str, signals: Mapping[str, float], t_s: float, *, repeat_counter: bool = False,
-             checksum_offset: int = 0, length: int | None = None, drop: bool = False) -> bytes:
+    def send(
+        self,
+        name: str,
+        signals: Mapping[str, float],
+        t_s: float,
+        *,
+        repeat_counter: bool = False,
+        checksum_offset: int = 0,
+        length: int | None = None,
+        drop: bool = False,
+    ) -> bytes:
         """One genuine frame (or a faulty one: repeated counter, wrong checksum, wrong length, or
         ``drop``: lost on the way, its counter used)."""
         counter = self.codec.next_counter(name, repeat=repeat_counter)
@@ -105,13 +137,25 @@ class Bench:
         self.send_raw(self.codec.frame_id(name), data, t_s)
         return data
 
-    def send_raw(self, arbitration_id: int, data: bytes, t_s: float, *, extended: bool = False) -> None:
-        self.bus.send(can.Message(arbitration_id=arbitration_id, data=data, dlc=len(data), is_extended_id=extended,
-                                  timestamp=t_s))
+    def send_raw(
+        self, arbitration_id: int, data: bytes, t_s: float, *, extended: bool = False
+    ) -> None:
+        self.bus.send(
+            can.Message(
+                arbitration_id=arbitration_id,
+                data=data,
+                dlc=len(data),
+                is_extended_id=extended,
+                timestamp=t_s,
+            )
+        )
 
     def wheel_speeds(self, t_s: float, kmh: Mapping[str, float], **kw: Any) -> None:
         """Both wheel-speed frames; a wheel missing from ``kmh`` is sent as SNA."""
-        for name, wheels in ((dbc.WHEEL_SPEEDS_FRONT, ("fl", "fr")), (dbc.WHEEL_SPEEDS_REAR, ("rl", "rr"))):
+        for name, wheels in (
+            (dbc.WHEEL_SPEEDS_FRONT, ("fl", "fr")),
+            (dbc.WHEEL_SPEEDS_REAR, ("rl", "rr")),
+        ):
             sig = {}
             for w in wheels:
                 s = dbc.wheel_speed_signal(w)
@@ -122,7 +166,9 @@ class Bench:
         self.send(dbc.VEHICLE_DYNAMICS, {"ACCEL_X": ax, "ACCEL_Y": 0.0, "YAW_RATE": 0.0}, t_s, **kw)
 
     def pressure(self, t_s: float, wheel: str, bar: float, master_bar: float) -> None:
-        self.send(dbc.pressure_message(wheel), {"WHEEL_PRESSURE": bar, "MASTER_PRESSURE": master_bar}, t_s)
+        self.send(
+            dbc.pressure_message(wheel), {"WHEEL_PRESSURE": bar, "MASTER_PRESSURE": master_bar}, t_s
+        )
 
     def read(self) -> list[can.Message]:
         out = []
@@ -133,7 +179,9 @@ class Bench:
             out.append(msg)
 
 
-def assert_never_released_for_missing_data(decisions: Sequence[tuple[float, bool, bool, Any]]) -> None:
+def assert_never_released_for_missing_data(
+    decisions: Sequence[tuple[float, bool, bool, Any]],
+) -> None:
     """The safety invariant of a controller node (see :mod:`can_bridge.nodes`): at an instant
     where it did not step its controller on fresh data, or after it fell back, it never sends
     DECREASE; after the fallback it sends DRIVER (None) only."""
@@ -171,4 +219,10 @@ def assert_path_safe(path: CanControlPath) -> None:
         for i, c in enumerate(out):
             if is_release(c) and not (state[i] == "fresh" and is_release(eff[i])):
                 asked = any(state[j] == "fresh" and is_release(eff[j]) for j in range(len(eff)))
-                assert path.hu.coordinator is not None and (asked or input_age <= timeout), (t, i, state, eff, out)
+                assert path.hu.coordinator is not None and (asked or input_age <= timeout), (
+                    t,
+                    i,
+                    state,
+                    eff,
+                    out,
+                )

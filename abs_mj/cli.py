@@ -42,21 +42,25 @@ def _positive_int(text: str) -> int:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from abs_mj import controllers
-    from abs_mj import scenarios
+    from abs_mj import controllers, scenarios
+
     print("Scenarios (abs-mj run NAME, or a path to your own .toml):")
     for name in scenarios.names(args.tag):
         sc = scenarios.load(name)
         print(f"  {name:36s} {sc.description}")
         if sc.follows:
             print(f"  {'':36s}   follows: {sc.follows}")
-    print("\nControllers (scenario field controller.name; presets: controller.preset, auto = full_car on "
-          "the full car, paper on the quarter cars):")
+    print(
+        "\nControllers (scenario field controller.name; presets: controller.preset, auto = full_car on "
+        "the full car, paper on the quarter cars):"
+    )
     for name, info in sorted(controllers.REGISTRY.items()):
         print(f"  {name:36s} {info.description} [{info.paper}]")
         if info.presets:
             for preset, values in info.presets.items():
-                print(f"  {'':36s}   preset {preset}: {', '.join(f'{k} = {v!r}' for k, v in values.items())}")
+                print(
+                    f"  {'':36s}   preset {preset}: {', '.join(f'{k} = {v!r}' for k, v in values.items())}"
+                )
     return 0
 
 
@@ -71,6 +75,7 @@ def default_mcap_path(scenario: Any, *, controller_override: str | None = None) 
 def _cmd_run(args: argparse.Namespace) -> int:
     from abs_mj import scenarios
     from abs_mj.replay import build_simulation
+
     scenario = scenarios.load(args.scenario)
     if args.controller is not None:
         scenario = _with_controller(scenario, args.controller)
@@ -78,7 +83,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     logger = None
     if not args.no_mcap:
         from abs_mj.log import McapLogger
-        path = Path(args.mcap) if args.mcap else default_mcap_path(scenario, controller_override=args.controller)
+
+        path = (
+            Path(args.mcap)
+            if args.mcap
+            else default_mcap_path(scenario, controller_override=args.controller)
+        )
         logger = McapLogger(path, every=args.mcap_every, argv=sys.argv)
         observers.append(logger)
     try:
@@ -100,11 +110,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"controller          {scenario.config['controller']['name']}")
         v0_kmh = m.get("initial_speed_mps", float("nan")) * 3.6
         if math.isfinite(m["stopping_distance_m"]):
-            print(f"stopping distance   {m['stopping_distance_m']:.2f} m in {m['stopping_time_s']:.2f} s"
-                  f" from {v0_kmh:.1f} km/h")
+            print(
+                f"stopping distance   {m['stopping_distance_m']:.2f} m in {m['stopping_time_s']:.2f} s"
+                f" from {v0_kmh:.1f} km/h"
+            )
         else:
-            print(f"stopping distance   did not stop: {m.get('travel_m', float('nan')):.2f} m travelled "
-                  f"in {m['sim_time_s']:.2f} s from {v0_kmh:.1f} km/h")
+            print(
+                f"stopping distance   did not stop: {m.get('travel_m', float('nan')):.2f} m travelled "
+                f"in {m['sim_time_s']:.2f} s from {v0_kmh:.1f} km/h"
+            )
         print(f"MFDD                {m['mfdd_mps2']:.2f} m/s^2")
         print(f"max yaw rate        {m['max_abs_yaw_rate_dps']:.2f} deg/s")
         print(f"max lateral offset  {m['max_lateral_offset_m']:.3f} m")
@@ -114,8 +128,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"sim / wall time     {m['sim_time_s']:.2f} s / {m['wall_time_s']:.2f} s")
     if logger is not None:
         # on stderr with --json, so that stdout holds exactly one JSON object
-        print(f"mcap log            {logger.path} ({logger.bytes_written / 1e6:.2f} MB)",
-              file=sys.stderr if args.json else sys.stdout)
+        print(
+            f"mcap log            {logger.path} ({logger.bytes_written / 1e6:.2f} MB)",
+            file=sys.stderr if args.json else sys.stdout,
+        )
     if result.error:
         print(f"error: {result.error}", file=sys.stderr)
         return 1
@@ -135,6 +151,7 @@ def _with_controller(scenario: Any, name: str) -> Any:
 def _cmd_replay(args: argparse.Namespace) -> int:
     from abs_mj import replay
     from abs_mj.log import read_run
+
     log = read_run(args.log, allow_truncated=args.allow_truncated)
     if log.problem:
         print(f"abs-mj: warning: {log.path}: {log.problem}", file=sys.stderr)
@@ -153,6 +170,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from abs_mj import replay
+
     print(replay.compare(args.a, args.b, top=args.top))
     return 0
 
@@ -160,8 +178,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from abs_mj import report
     from abs_mj.log import read_run
+
     log = read_run(args.log, allow_truncated=args.allow_truncated)
-    out = Path(args.out) if args.out else Path(args.log).with_suffix("").with_name(Path(args.log).stem + "-report")
+    out = (
+        Path(args.out)
+        if args.out
+        else Path(args.log).with_suffix("").with_name(Path(args.log).stem + "-report")
+    )
     rep = report.write_report(log, out, video=args.video, fps=args.fps)
     print(rep.summary)
     print()
@@ -175,6 +198,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def _cmd_info(args: argparse.Namespace) -> int:
     from abs_mj import replay
     from abs_mj.log import read_run
+
     log = read_run(args.log, allow_truncated=True)
     print(replay.describe(log))
     return 0 if log.complete else 1
@@ -190,25 +214,42 @@ def _cmd_recover(args: argparse.Namespace) -> int:
 
 def _cmd_certify(args: argparse.Namespace) -> int:
     from abs_mj.regulation import certify
-    rep = certify(args.controller, preset=args.preset,
-                  progress=lambda msg: print(f"  running: {msg}", file=sys.stderr))
+
+    rep = certify(
+        args.controller,
+        preset=args.preset,
+        progress=lambda msg: print(f"  running: {msg}", file=sys.stderr),
+    )
     print(rep.table())
     return 0 if rep.passed else 1
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from abs_mj import sweep
-    runs = sweep.runs_from_args(scenarios=args.scenario, controllers=args.controller or [], params=args.param or [])
+
+    runs = sweep.runs_from_args(
+        scenarios=args.scenario, controllers=args.controller or [], params=args.param or []
+    )
     if not runs:
         print("abs-mj: error: nothing to sweep", file=sys.stderr)
         return 2
-    print(f"sweep: {len(runs)} runs on {args.backend} with {args.workers} worker(s)", file=sys.stderr)
-    rows = sweep.run_sweep(runs, workers=args.workers, backend=args.backend, scheduler=args.scheduler,
-                           mcap_dir=args.mcap_dir, progress=sweep.text_progress())
+    print(
+        f"sweep: {len(runs)} runs on {args.backend} with {args.workers} worker(s)", file=sys.stderr
+    )
+    rows = sweep.run_sweep(
+        runs,
+        workers=args.workers,
+        backend=args.backend,
+        scheduler=args.scheduler,
+        mcap_dir=args.mcap_dir,
+        progress=sweep.text_progress(),
+    )
     out = sweep.write_table(rows, args.out)
     print(f"table: {out}")
     if args.plot:
-        x = args.plot_x or (f"param:{sorted(runs[0].overrides)[0]}" if runs[0].overrides else "scenario")
+        x = args.plot_x or (
+            f"param:{sorted(runs[0].overrides)[0]}" if runs[0].overrides else "scenario"
+        )
         png = sweep.plot_table(rows, x=x, y=args.plot, path=Path(args.out).with_suffix(".png"))
         print(f"plot: {png}")
     bad = [r for r in rows if r.get("error")]
@@ -219,9 +260,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from abs_mj.scenarios import papers
+
     reps = papers.load_all()
     if args.paper not in reps:
-        print(f"abs-mj: error: unknown paper {args.paper!r}; allowed: {sorted(reps)}", file=sys.stderr)
+        print(
+            f"abs-mj: error: unknown paper {args.paper!r}; allowed: {sorted(reps)}", file=sys.stderr
+        )
         return 2
     rep = reps[args.paper]
     print(f"{rep.title}\n")
@@ -231,6 +275,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _cmd_baseline(args: argparse.Namespace) -> int:
     from abs_mj import regression
+
     argv = (["--update"] if args.update else []) + ["--tier", args.tier]
     return regression.main(argv)
 
@@ -241,25 +286,34 @@ def _cmd_matrix(args: argparse.Namespace) -> int:
 
     for name in args.controller or ():
         if name not in controllers.REGISTRY:
-            raise ScenarioError(f"--controller: unknown controller {name!r}; allowed: "
-                                f"{sorted(controllers.REGISTRY)}")
+            raise ScenarioError(
+                f"--controller: unknown controller {name!r}; allowed: "
+                f"{sorted(controllers.REGISTRY)}"
+            )
     rows = matrix.run_matrix(workers=args.workers, controllers=args.controller)
     if args.out:
         print(f"table: {sweep.write_table(rows, args.out)}", file=sys.stderr)
-    print("stopping distance [m] / longest total wheel lock above 15 km/h [s] / max |yaw rate| [deg/s]\n")
+    print(
+        "stopping distance [m] / longest total wheel lock above 15 km/h [s] / max |yaw rate| [deg/s]\n"
+    )
     print(matrix.markdown(rows))
     locked = matrix.locked_on_homogeneous(rows)
-    print(f"\nABS controllers that lock a wheel above 15 km/h, or do not stop, on a homogeneous surface "
-          f"(dry, wet, snow): {', '.join(locked) if locked else 'none'} (baselines without ABS: "
-          f"{', '.join(matrix.NO_ABS)})")
+    print(
+        f"\nABS controllers that lock a wheel above 15 km/h, or do not stop, on a homogeneous surface "
+        f"(dry, wet, snow): {', '.join(locked) if locked else 'none'} (baselines without ABS: "
+        f"{', '.join(matrix.NO_ABS)})"
+    )
     return 0
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     import runpy
+
     bench = Path(__file__).resolve().parent.parent / "benchmarks" / "bench.py"
     if not bench.exists():
-        print(f"abs-mj: error: {bench} not found (bench runs from a source checkout)", file=sys.stderr)
+        print(
+            f"abs-mj: error: {bench} not found (bench runs from a source checkout)", file=sys.stderr
+        )
         return 2
     sys.argv = [str(bench), *args.rest]
     runpy.run_path(str(bench), run_name="__main__")
@@ -267,91 +321,174 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="abs-mj", description="Headless multibody ABS testbed on MuJoCo.")
+    parser = argparse.ArgumentParser(
+        prog="abs-mj", description="Headless multibody ABS testbed on MuJoCo."
+    )
     parser.add_argument("--version", action="version", version=f"abs-mj {__version__}")
-    parser.add_argument("--debug", action="store_true",
-                        help="show the Python traceback of an unexpected error")
+    parser.add_argument(
+        "--debug", action="store_true", help="show the Python traceback of an unexpected error"
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="run one scenario and print its result (logged to an MCAP file)")
-    p.add_argument("scenario", help="registered scenario name (abs-mj list) or path to a .toml file")
+    p.add_argument(
+        "scenario", help="registered scenario name (abs-mj list) or path to a .toml file"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object with the metrics")
     p.add_argument("--controller", help="override the scenario's controller (registry name)")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--mcap", metavar="PATH",
-                   help="MCAP log file (default: runs/<scenario>-<seed>.mcap, or with -<controller> when overridden)")
+    g.add_argument(
+        "--mcap",
+        metavar="PATH",
+        help="MCAP log file (default: runs/<scenario>-<seed>.mcap, or with -<controller> when overridden)",
+    )
     g.add_argument("--no-mcap", action="store_true", help="do not write an MCAP log")
-    p.add_argument("--mcap-every", type=_positive_int, default=1, metavar="N",
-                   help="log /vehicle and /wheels on every N-th recorded row only (default 1: all)")
+    p.add_argument(
+        "--mcap-every",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="log /vehicle and /wheels on every N-th recorded row only (default 1: all)",
+    )
     p.set_defaults(fn=_cmd_run)
     p = sub.add_parser("list", help="list registered scenarios and controllers")
     p.add_argument("--tag", help="only scenarios with this tag")
     p.set_defaults(fn=_cmd_list)
-    p = sub.add_parser("replay", help="replay a run log: --check (open loop, controllers) and/or --rerun")
+    p = sub.add_parser(
+        "replay", help="replay a run log: --check (open loop, controllers) and/or --rerun"
+    )
     p.add_argument("log", help="an MCAP run log (abs-mj run)")
-    p.add_argument("--check", action="store_true",
-                   help="feed the logged measurements to fresh controllers and compare their commands with the "
-                        "logged ones frame for frame (the default)")
-    p.add_argument("--rerun", action="store_true",
-                   help="simulate the stored scenario again and compare every logged message")
-    p.add_argument("--source", choices=("auto", "measurements", "can"), default="auto",
-                   help="what --check feeds the controllers (auto: CAN frames when they can be decoded)")
-    p.add_argument("--allow-truncated", action="store_true", help="replay what an incomplete log holds")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="feed the logged measurements to fresh controllers and compare their commands with the "
+        "logged ones frame for frame (the default)",
+    )
+    p.add_argument(
+        "--rerun",
+        action="store_true",
+        help="simulate the stored scenario again and compare every logged message",
+    )
+    p.add_argument(
+        "--source",
+        choices=("auto", "measurements", "can"),
+        default="auto",
+        help="what --check feeds the controllers (auto: CAN frames when they can be decoded)",
+    )
+    p.add_argument(
+        "--allow-truncated", action="store_true", help="replay what an incomplete log holds"
+    )
     p.set_defaults(fn=_cmd_replay)
-    p = sub.add_parser("compare", help="compare two run logs: metrics and the largest signal differences")
+    p = sub.add_parser(
+        "compare", help="compare two run logs: metrics and the largest signal differences"
+    )
     p.add_argument("a")
     p.add_argument("b")
-    p.add_argument("--top", type=_positive_int, default=12, help="how many signal differences to show")
+    p.add_argument(
+        "--top", type=_positive_int, default=12, help="how many signal differences to show"
+    )
     p.set_defaults(fn=_cmd_compare)
-    p = sub.add_parser("report", help="PNG plots, a text summary and a chase-camera video of a run log")
+    p = sub.add_parser(
+        "report", help="PNG plots, a text summary and a chase-camera video of a run log"
+    )
     p.add_argument("log", help="an MCAP run log (abs-mj run)")
     p.add_argument("--out", help="output folder (default: <log>-report next to the log)")
-    p.add_argument("--video", choices=("auto", "mp4", "gif", "strip", "none"), default="auto",
-                   help="auto: mp4 if an encoder is installed (imageio-ffmpeg or ffmpeg), else GIF, else a "
-                        "PNG strip; strip: only the PNG strip of frames; none: no rendering")
+    p.add_argument(
+        "--video",
+        choices=("auto", "mp4", "gif", "strip", "none"),
+        default="auto",
+        help="auto: mp4 if an encoder is installed (imageio-ffmpeg or ffmpeg), else GIF, else a "
+        "PNG strip; strip: only the PNG strip of frames; none: no rendering",
+    )
     p.add_argument("--fps", type=_positive_int, default=25, help="video frame rate (default 25)")
-    p.add_argument("--allow-truncated", action="store_true", help="report what an incomplete log holds")
+    p.add_argument(
+        "--allow-truncated", action="store_true", help="report what an incomplete log holds"
+    )
     p.set_defaults(fn=_cmd_report)
     p = sub.add_parser("info", help="what a run log holds (topics, metadata, completeness)")
     p.add_argument("log")
     p.set_defaults(fn=_cmd_info)
-    p = sub.add_parser("recover", help="rewrite what a truncated or damaged log still holds into "
-                                       "a complete file, and say what was lost")
+    p = sub.add_parser(
+        "recover",
+        help="rewrite what a truncated or damaged log still holds into "
+        "a complete file, and say what was lost",
+    )
     p.add_argument("log", help="the damaged MCAP log")
     p.add_argument("out", help="the new MCAP file to write")
     p.set_defaults(fn=_cmd_recover)
-    p = sub.add_parser("certify", help="UN ECE R13-H Annex 6 checks for a controller: a pass/fail table")
+    p = sub.add_parser(
+        "certify", help="UN ECE R13-H Annex 6 checks for a controller: a pass/fail table"
+    )
     p.add_argument("controller", help="registered controller name (abs-mj list)")
-    p.add_argument("--preset", default="auto", choices=("auto", "paper", "full_car"),
-                   help="the controller's parameter set (default auto: its full-car set)")
+    p.add_argument(
+        "--preset",
+        default="auto",
+        choices=("auto", "paper", "full_car"),
+        help="the controller's parameter set (default auto: its full-car set)",
+    )
     p.set_defaults(fn=_cmd_certify)
-    p = sub.add_parser("sweep", help="scenarios x controllers x parameter grids, in parallel, to a CSV table")
+    p = sub.add_parser(
+        "sweep", help="scenarios x controllers x parameter grids, in parallel, to a CSV table"
+    )
     p.add_argument("scenario", nargs="+", help="registered scenario names or .toml files")
-    p.add_argument("--controller", action="append", help="controller (repeat for several; default: the scenario's)")
-    p.add_argument("--param", action="append", metavar="FIELD=V1,V2",
-                   help="dotted scenario field and its values, e.g. vehicle.initial_speed_kmh=50,80,100 (repeat)")
+    p.add_argument(
+        "--controller",
+        action="append",
+        help="controller (repeat for several; default: the scenario's)",
+    )
+    p.add_argument(
+        "--param",
+        action="append",
+        metavar="FIELD=V1,V2",
+        help="dotted scenario field and its values, e.g. vehicle.initial_speed_kmh=50,80,100 (repeat)",
+    )
     p.add_argument("--workers", type=_positive_int, default=2, help="worker processes (default 2)")
-    p.add_argument("--backend", choices=("local", "dask"), default="local",
-                   help="local processes, or Dask (a LocalCluster unless --scheduler is given)")
+    p.add_argument(
+        "--backend",
+        choices=("local", "dask"),
+        default="local",
+        help="local processes, or Dask (a LocalCluster unless --scheduler is given)",
+    )
     p.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
-    p.add_argument("--out", default="runs/sweep.csv", help="table file: .csv or .jsonl (default runs/sweep.csv)")
+    p.add_argument(
+        "--out",
+        default="runs/sweep.csv",
+        help="table file: .csv or .jsonl (default runs/sweep.csv)",
+    )
     p.add_argument("--mcap-dir", help="also write one MCAP log per run into this folder")
-    p.add_argument("--plot", metavar="METRIC", help="plot METRIC against the first swept parameter per controller")
-    p.add_argument("--plot-x", metavar="COLUMN", help="x column of the plot (default: the first swept parameter)")
+    p.add_argument(
+        "--plot",
+        metavar="METRIC",
+        help="plot METRIC against the first swept parameter per controller",
+    )
+    p.add_argument(
+        "--plot-x",
+        metavar="COLUMN",
+        help="x column of the plot (default: the first swept parameter)",
+    )
     p.set_defaults(fn=_cmd_sweep)
     p = sub.add_parser("reproduce", help="run a seed paper's cases and print ours beside theirs")
     p.add_argument("paper", help="li2020, dash2012, mauer1995 or yi2002")
     p.set_defaults(fn=_cmd_reproduce)
     p = sub.add_parser("baseline", help="check (default) or --update the regression baselines")
-    p.add_argument("--update", action="store_true", help="re-measure and rewrite tests/baselines/regression.json")
+    p.add_argument(
+        "--update",
+        action="store_true",
+        help="re-measure and rewrite tests/baselines/regression.json",
+    )
     p.add_argument("--tier", choices=("quick", "full", "all"), default="all")
     p.set_defaults(fn=_cmd_baseline)
-    p = sub.add_parser("matrix", help="every controller on the full car: straight, mu-jump and split-mu stops")
+    p = sub.add_parser(
+        "matrix", help="every controller on the full car: straight, mu-jump and split-mu stops"
+    )
     p.add_argument("--controller", action="append", help="only these controllers (repeat)")
     p.add_argument("--workers", type=_positive_int, default=2)
     p.add_argument("--out", help="also write the rows as CSV")
     p.set_defaults(fn=_cmd_matrix)
-    p = sub.add_parser("bench", help="benchmark every layer against bare mj_step (benchmarks/bench.py; "
-                                     "its options, e.g. --seconds 2 --repeat 3, pass through)")
+    p = sub.add_parser(
+        "bench",
+        help="benchmark every layer against bare mj_step (benchmarks/bench.py; "
+        "its options, e.g. --seconds 2 --repeat 3, pass through)",
+    )
     p.set_defaults(fn=_cmd_bench, rest=[])
     # The bench's own arguments (--seconds 2 --repeat 3 ...; see benchmarks/bench.py) pass through
     # in order: argparse's REMAINDER does not take options after a sub-command.
@@ -384,9 +521,11 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:
         if args.debug:
             raise
-        print(f"abs-mj: internal error: {type(exc).__name__}: {exc}\n"
-              f"abs-mj: this is a bug; run the same command with --debug for the traceback",
-              file=sys.stderr)
+        print(
+            f"abs-mj: internal error: {type(exc).__name__}: {exc}\n"
+            f"abs-mj: this is a bug; run the same command with --debug for the traceback",
+            file=sys.stderr,
+        )
         return 70
 
 

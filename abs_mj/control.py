@@ -35,8 +35,14 @@ class DirectControl(ControlPath):
     the true speed (as some papers assume).
     """
 
-    def __init__(self, *, controllers: Sequence[Controller], coordinator: Coordinator | None,
-                 steps_per_sample: Sequence[int], reference: Any | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        controllers: Sequence[Controller],
+        coordinator: Coordinator | None,
+        steps_per_sample: Sequence[int],
+        reference: Any | None = None,
+    ) -> None:
         self.controllers = list(controllers)
         self.coordinator = coordinator
         self.steps = list(steps_per_sample)
@@ -45,8 +51,9 @@ class DirectControl(ControlPath):
         self.reference = reference
         self.commands: list[BrakeCommand] = [None] * len(self.controllers)
         self.reference_speed_mps = float("nan")
-        self.step_listeners: list[Callable[[float, list[WheelMeasurement], list[BrakeCommand], list[bool]],
-                                           None]] = []
+        self.step_listeners: list[
+            Callable[[float, list[WheelMeasurement], list[BrakeCommand], list[bool]], None]
+        ] = []
         """Called after every control instant with (t_s, measurements, commands, which were due);
         loggers use it to record what each controller saw and did (for open-loop replay)."""
 
@@ -59,26 +66,37 @@ class DirectControl(ControlPath):
             self.reference.reset()
         self.commands = [None] * len(self.controllers)
 
-    def step(self, *, k: int, t_s: float, sense: Callable[[], Snapshot]) -> list[BrakeCommand] | None:
+    def step(
+        self, *, k: int, t_s: float, sense: Callable[[], Snapshot]
+    ) -> list[BrakeCommand] | None:
         due = [k % n == 0 for n in self.steps]
         if not any(due):
             return None
         s = sense()
         if self.reference is not None:
-            ref = self.reference.update(t_s=t_s, wheel_speeds_mps=[w * s.nominal_radius_m
-                                                                   for w in s.wheel_speed_radps],
-                                        accel_mps2=s.accel_x_mps2)
+            ref = self.reference.update(
+                t_s=t_s,
+                wheel_speeds_mps=[w * s.nominal_radius_m for w in s.wheel_speed_radps],
+                accel_mps2=s.accel_x_mps2,
+            )
         else:
             ref = s.vehicle_speed_mps
         self.reference_speed_mps = ref
-        meas = [WheelMeasurement(t_s=t_s, wheel=s.wheels[i], wheel_speed_radps=s.wheel_speed_radps[i],
-                                 wheel_radius_m=s.nominal_radius_m, reference_speed_mps=ref,
-                                 longitudinal_accel_mps2=s.accel_x_mps2,
-                                 master_pressure_pa=s.master_pressure_pa,
-                                 vehicle_speed_mps=s.vehicle_speed_mps,
-                                 wheel_pressure_pa=s.wheel_pressure_pa[i],
-                                 true_optimal_slip=s.optimal_slip[i])
-                for i in range(len(self.controllers))]
+        meas = [
+            WheelMeasurement(
+                t_s=t_s,
+                wheel=s.wheels[i],
+                wheel_speed_radps=s.wheel_speed_radps[i],
+                wheel_radius_m=s.nominal_radius_m,
+                reference_speed_mps=ref,
+                longitudinal_accel_mps2=s.accel_x_mps2,
+                master_pressure_pa=s.master_pressure_pa,
+                vehicle_speed_mps=s.vehicle_speed_mps,
+                wheel_pressure_pa=s.wheel_pressure_pa[i],
+                true_optimal_slip=s.optimal_slip[i],
+            )
+            for i in range(len(self.controllers))
+        ]
         out = list(self.commands)
         for i, c in enumerate(self.controllers):
             if due[i]:

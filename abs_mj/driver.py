@@ -35,7 +35,9 @@ class LaneKeepParams:
 class LaneKeepingDriver:
     """Pure pursuit towards the line y = y0 (the initial heading is the lane direction)."""
 
-    def __init__(self, params: LaneKeepParams, *, wheelbase_m: float, steering_ratio: float) -> None:
+    def __init__(
+        self, params: LaneKeepParams, *, wheelbase_m: float, steering_ratio: float
+    ) -> None:
         self.p = params
         self.wheelbase_m = wheelbase_m
         self.ratio = steering_ratio
@@ -47,7 +49,9 @@ class LaneKeepingDriver:
         self.angle_rad = 0.0  # steering-wheel angle
         self._t_last: float | None = None
 
-    def update(self, *, t_s: float, x_m: float, y_m: float, yaw_rad: float, speed_mps: float) -> float:
+    def update(
+        self, *, t_s: float, x_m: float, y_m: float, yaw_rad: float, speed_mps: float
+    ) -> float:
         """Steering-wheel angle [rad] at t_s."""
         p = self.p
         dt = p.period_s if self._t_last is None else t_s - self._t_last
@@ -58,7 +62,9 @@ class LaneKeepingDriver:
         e = (y_m - self.y0) + lp * math.sin(dyaw)
         # pure pursuit: curvature 2 e / lp^2 towards the lane; road-wheel angle atan(L kappa)
         delta = -math.atan(2.0 * self.wheelbase_m * e / (lp * lp))
-        target = max(-math.radians(p.max_angle_deg), min(math.radians(p.max_angle_deg), delta * self.ratio))
+        target = max(
+            -math.radians(p.max_angle_deg), min(math.radians(p.max_angle_deg), delta * self.ratio)
+        )
         # arm lag, then the rate limit
         step = (target - self.angle_rad) * min(1.0, dt / p.lag_s)
         max_step = math.radians(p.max_rate_dps) * dt

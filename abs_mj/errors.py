@@ -41,8 +41,12 @@ class LogFileError(AbsMjError, ValueError):
         self.problem = problem
         self.partial = partial
         readable = partial.describe() if partial is not None else "nothing"
-        hint = ("; read it anyway with --allow-truncated, or rewrite it whole with "
-                "`abs-mj recover LOG FIXED.mcap`" if partial is not None and partial.n_messages else "")
+        hint = (
+            "; read it anyway with --allow-truncated, or rewrite it whole with "
+            "`abs-mj recover LOG FIXED.mcap`"
+            if partial is not None and partial.n_messages
+            else ""
+        )
         super().__init__(f"{path}: {problem}; still readable: {readable}{hint}")
 
 
@@ -67,15 +71,20 @@ class NativeUnsupported(AbsMjError, RuntimeError):
     run uses the Python plant instead."""
 
 
-def check_fields(obj: object, *, section: str, positive: "tuple[str, ...] | bool" = ()) -> None:
+def check_fields(obj: object, *, section: str, positive: tuple[str, ...] | bool = ()) -> None:
     """Every field of a dataclass of numbers must be a finite number >= 0; the fields named in
     ``positive`` (or all, with ``positive=True``) must be > 0. Raises ParameterError naming
     ``section.field`` and the allowed range."""
     import math
     from dataclasses import fields
+
     for f in fields(obj):  # type: ignore[arg-type]
         value = getattr(obj, f.name)
-        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        if (
+            not isinstance(value, (int, float))
+            or isinstance(value, bool)
+            or not math.isfinite(value)
+        ):
             raise ParameterError(f"{section}.{f.name}: must be a finite number, got {value!r}")
         if (positive is True or f.name in (positive or ())) and value <= 0.0:
             raise ParameterError(f"{section}.{f.name}: must be > 0, got {value!r}")

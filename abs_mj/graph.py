@@ -13,24 +13,49 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-SUBPACKAGES = {"controllers": "abs_mj.controllers", "can_bridge": "abs_mj.can_bridge",
-               "scenarios": "abs_mj.scenarios", "models": "abs_mj.models"}
+SUBPACKAGES = {
+    "controllers": "abs_mj.controllers",
+    "can_bridge": "abs_mj.can_bridge",
+    "scenarios": "abs_mj.scenarios",
+    "models": "abs_mj.models",
+}
 """Repository folders and the names they install under."""
 
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("abs_mj", "abs_mj.errors", "abs_mj.validation", "abs_mj.interfaces", "abs_mj.signals"),
-    ("abs_mj.tyre", "abs_mj.tyre_force", "abs_mj.road", "abs_mj.brakes", "abs_mj.metrics",
-     "abs_mj.driver", "abs_mj.native", "abs_mj.models", "abs_mj.scenario"),
+    (
+        "abs_mj.tyre",
+        "abs_mj.tyre_force",
+        "abs_mj.road",
+        "abs_mj.brakes",
+        "abs_mj.metrics",
+        "abs_mj.driver",
+        "abs_mj.native",
+        "abs_mj.models",
+        "abs_mj.scenario",
+    ),
     ("abs_mj.plant", "abs_mj.native_plant", "abs_mj.scene"),
     ("abs_mj.controllers",),
     ("abs_mj.control", "abs_mj.can_bridge"),
     ("abs_mj.build", "abs_mj.scenarios.registry", "abs_mj.scenarios.builtin"),
     ("abs_mj.sim", "abs_mj.scenarios"),
     ("abs_mj.log",),
-    ("abs_mj.replay", "abs_mj.regression", "abs_mj.testing", "abs_mj.can_testing",
-     "abs_mj.scenarios.papers"),
-    ("abs_mj.cli", "abs_mj.__main__", "abs_mj.report", "abs_mj.sweep", "abs_mj.matrix",
-     "abs_mj.regulation", "abs_mj.graph"),
+    (
+        "abs_mj.replay",
+        "abs_mj.regression",
+        "abs_mj.testing",
+        "abs_mj.can_testing",
+        "abs_mj.scenarios.papers",
+    ),
+    (
+        "abs_mj.cli",
+        "abs_mj.__main__",
+        "abs_mj.report",
+        "abs_mj.sweep",
+        "abs_mj.matrix",
+        "abs_mj.regulation",
+        "abs_mj.graph",
+    ),
 )
 """Bottom to top: a module imports only modules of its own layer or below. A module belongs to
 the layer of the longest name here that it is or lies in (``abs_mj.log.reader``: ``abs_mj.log``)."""
@@ -40,7 +65,9 @@ def layer_of(module: str) -> int | None:
     best: tuple[int, int] | None = None
     for i, names in enumerate(LAYERS):
         for name in names:
-            inside = module.startswith(name + ".") and name != "abs_mj"  # the package is its __init__
+            inside = (
+                module.startswith(name + ".") and name != "abs_mj"
+            )  # the package is its __init__
             if (module == name or inside) and (best is None or len(name) > best[1]):
                 best = (i, len(name))
     return None if best is None else best[0]
@@ -80,7 +107,7 @@ def _resolve(name: str, modules: Iterable[str]) -> str | None:
     known = set(modules)
     for old, new in SUBPACKAGES.items():  # the names before the subpackages were installed
         if name == old or name.startswith(old + "."):
-            name = new + name[len(old):]
+            name = new + name[len(old) :]
     parts = name.split(".")
     while parts:
         cand = ".".join(parts)
@@ -165,8 +192,11 @@ def cycles(g: Mapping[str, set[str]]) -> list[list[str]]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m abs_mj.graph", description=__doc__.splitlines()[0])
     ap.add_argument("--root", type=Path, default=ROOT, help="repository root (default: this one)")
-    ap.add_argument("--check", action="store_true",
-                    help="exit 1 if there is an import cycle or an import up the layers")
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="exit 1 if there is an import cycle or an import up the layers",
+    )
     args = ap.parse_args(argv)
     g = graph(args.root)
     for m in sorted(g, key=lambda m: (layer_of(m) if layer_of(m) is not None else 99, m)):
@@ -175,7 +205,9 @@ def main(argv: list[str] | None = None) -> int:
     found = cycles(g)
     up = upward(g)
     edges = sum(len(v) for v in g.values())
-    print(f"\n{len(g)} modules, {edges} imports, {len(found)} cycle(s), {len(up)} import(s) up the layers")
+    print(
+        f"\n{len(g)} modules, {edges} imports, {len(found)} cycle(s), {len(up)} import(s) up the layers"
+    )
     for comp in found:
         print("cycle: " + " <-> ".join(comp))
     for a, b in up:

@@ -7,10 +7,10 @@ and the CAN bridge import it and the pure models, never the run loop or MuJoCo.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Any, Union
+from typing import Any
 
 from abs_mj.errors import ParameterError
 from abs_mj.validation import check_range, param_error
@@ -68,7 +68,7 @@ BrakeCommand = PressureDemand | TorqueDemand | ValveCommand | None
 """What a controller returns: a pressure or torque demand, a valve mode, or None (no intervention:
 the wheel cylinder follows the master cylinder)."""
 
-Command = Union[PressureDemand, TorqueDemand, ValveCommand, ValveMode, None]
+Command = PressureDemand | TorqueDemand | ValveCommand | ValveMode | None
 """What the brakes accept: a BrakeCommand, or a bare ValveMode."""
 
 KIND_DRIVER = 0
@@ -247,7 +247,9 @@ class ControlPath:
     controllers: list[Any]
     """The per-wheel controllers, in the plant's wheel order."""
     coordinator: Coordinator | None = None
-    step_listeners: list[Callable[[float, list[WheelMeasurement], list[BrakeCommand], list[bool]], None]]
+    step_listeners: list[
+        Callable[[float, list[WheelMeasurement], list[BrakeCommand], list[bool]], None]
+    ]
     """Called after every control instant with (t_s, measurements, commands, which were due)."""
     frame_listeners: list[Callable[..., None]] | None = None
     """Called with every frame on the bus; None where the path has no bus."""

@@ -11,20 +11,32 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-SCENARIOS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs",
-             "mu_jump_high_to_low", "mu_jump_low_to_high", "split_mu_100_abs")
+SCENARIOS = (
+    "stop_100_dry_asphalt_abs",
+    "stop_100_wet_asphalt_abs",
+    "stop_100_snow_abs",
+    "mu_jump_high_to_low",
+    "mu_jump_low_to_high",
+    "split_mu_100_abs",
+)
 HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")
 
 
 def controllers_for_matrix() -> list[str]:
     from abs_mj import controllers
+
     # yi_ideal_peak_slip and oracle need plant truth (reference bounds), kept as bounds
     return sorted(controllers.REGISTRY)
 
 
-def run_matrix(*, workers: int = 2, scenarios: Sequence[str] = SCENARIOS,
-               controllers: Sequence[str] | None = None) -> list[dict[str, Any]]:
+def run_matrix(
+    *,
+    workers: int = 2,
+    scenarios: Sequence[str] = SCENARIOS,
+    controllers: Sequence[str] | None = None,
+) -> list[dict[str, Any]]:
     from abs_mj import sweep
+
     ctrls = list(controllers) if controllers else controllers_for_matrix()
     runs = sweep.grid(scenarios=list(scenarios), controllers=ctrls)
     return sweep.run_sweep(runs, workers=workers, progress=sweep.text_progress())
@@ -41,7 +53,11 @@ def markdown(rows: Sequence[dict[str, Any]]) -> str:
     scen = list(dict.fromkeys(r["scenario"] for r in rows))
     ctrls = list(dict.fromkeys(r["controller"] for r in rows))
     by = {(r["scenario"], r["controller"]): r for r in rows}
-    head = "| controller | " + " | ".join(s.replace("stop_100_", "").replace("_abs", "") for s in scen) + " |"
+    head = (
+        "| controller | "
+        + " | ".join(s.replace("stop_100_", "").replace("_abs", "") for s in scen)
+        + " |"
+    )
     out = [head, "|---|" + "---|" * len(scen)]
     for c in ctrls:
         cells = []
@@ -54,7 +70,9 @@ def markdown(rows: Sequence[dict[str, Any]]) -> str:
             else:
                 d = r.get("stopping_distance_m", math.nan)
                 dist = "no stop" if not (isinstance(d, float) and math.isfinite(d)) else f"{d:.1f}"
-                cells.append(f"{dist} / {_lock(r):.2f} / {r.get('max_abs_yaw_rate_dps', math.nan):.1f}")
+                cells.append(
+                    f"{dist} / {_lock(r):.2f} / {r.get('max_abs_yaw_rate_dps', math.nan):.1f}"
+                )
         out.append(f"| `{c}` | " + " | ".join(cells) + " |")
     return "\n".join(out)
 

@@ -11,7 +11,9 @@ import numpy as np
 KMH = 1.0 / 3.6
 
 
-def mfdd_mps2(*, t_s: np.ndarray, speed_mps: np.ndarray, distance_m: np.ndarray, v0_mps: float) -> float:
+def mfdd_mps2(
+    *, t_s: np.ndarray, speed_mps: np.ndarray, distance_m: np.ndarray, v0_mps: float
+) -> float:
     """Mean fully developed deceleration [m/s^2], UN ECE R13-H Annex 3 / R13 Annex 4:
     d_m = (v_b^2 - v_e^2) / (25.92 (s_e - s_b)) with v in km/h, s in m, v_b = 0.8 v0, v_e = 0.1 v0.
     Equivalent in SI: (v_b^2 - v_e^2) / (2 (s_e - s_b)). Crossings are linearly interpolated.
@@ -37,9 +39,15 @@ def _distance_at_speed(speed: np.ndarray, dist: np.ndarray, v: float) -> float |
     return float(dist[j - 1] + f * (dist[j] - dist[j - 1]))
 
 
-def compute_metrics(*, signals: dict[str, np.ndarray], wheels: Sequence[str],
-                    events: Sequence[tuple[float, str, str]], lock_slip: float,
-                    lock_min_speed_mps: float, nominal_speed_mps: float | None = None) -> dict[str, Any]:
+def compute_metrics(
+    *,
+    signals: dict[str, np.ndarray],
+    wheels: Sequence[str],
+    events: Sequence[tuple[float, str, str]],
+    lock_slip: float,
+    lock_min_speed_mps: float,
+    nominal_speed_mps: float | None = None,
+) -> dict[str, Any]:
     """The run's summary figures. Distances are path lengths of the CG from brake onset."""
     t = signals["t_s"]
     onset_t = next((e[0] for e in events if e[1] == "brake_onset"), None)
@@ -48,9 +56,16 @@ def compute_metrics(*, signals: dict[str, np.ndarray], wheels: Sequence[str],
     nan = float("nan")
     i0 = int(np.searchsorted(t, onset_t - 1e-12)) if onset_t is not None else len(t)
     if len(t) - i0 < 2:
-        out.update(stopping_distance_m=nan, stopping_time_s=nan, mfdd_mps2=nan,
-                   max_abs_yaw_rate_dps=nan, max_lateral_offset_m=nan, max_heading_deviation_deg=nan,
-                   lock_time_above_15kmh_s={k: 0.0 for k in wheels}, stopped=False)
+        out.update(
+            stopping_distance_m=nan,
+            stopping_time_s=nan,
+            mfdd_mps2=nan,
+            max_abs_yaw_rate_dps=nan,
+            max_lateral_offset_m=nan,
+            max_heading_deviation_deg=nan,
+            lock_time_above_15kmh_s={k: 0.0 for k in wheels},
+            stopped=False,
+        )
         return out
     i0 = int(np.searchsorted(t, onset_t - 1e-12))
     seg = slice(i0, None)
@@ -68,7 +83,9 @@ def compute_metrics(*, signals: dict[str, np.ndarray], wheels: Sequence[str],
         out["stopping_distance_m"] = float(dist[i_stop])
         if nominal_speed_mps and v0 > 0.0:
             # ISO 21994: the distance corrected to the nominal initial speed, s (v_nom / v_i)^2
-            out["stopping_distance_corrected_m"] = float(dist[i_stop]) * (nominal_speed_mps / v0) ** 2
+            out["stopping_distance_corrected_m"] = (
+                float(dist[i_stop]) * (nominal_speed_mps / v0) ** 2
+            )
         out["stopping_time_s"] = float(stop_t - onset_t)
         out["rest_creep_m"] = float(math.hypot(x[-1] - x[i_stop], y[-1] - y[i_stop]))
         out["stopped"] = True
@@ -96,5 +113,6 @@ def compute_metrics(*, signals: dict[str, np.ndarray], wheels: Sequence[str],
     fast = speed > lock_min_speed_mps
     dts = np.diff(tt, append=tt[-1])
     out["lock_time_above_15kmh_s"] = {
-        k: float(np.sum(dts[(slip[:, j] > lock_slip) & fast])) for j, k in enumerate(wheels)}
+        k: float(np.sum(dts[(slip[:, j] > lock_slip) & fast])) for j, k in enumerate(wheels)
+    }
     return out

@@ -56,8 +56,13 @@ from abs_mj.road import Road
 from abs_mj.tyre import FrictionModel
 from abs_mj.tyre_force import AeroParams, SurfaceConstants, TyreParams
 
-__all__ = ["NativePlant", "is_native", "native_available", "native_unavailable_reason",
-           "NativeUnsupported"]
+__all__ = [
+    "NativePlant",
+    "is_native",
+    "native_available",
+    "native_unavailable_reason",
+    "NativeUnsupported",
+]
 
 
 def native_available() -> bool:
@@ -80,6 +85,7 @@ def _warn_once(reason: str) -> None:
 # ---------------------------------------------------------------------------------------------
 # Python objects -> C descriptors
 # ---------------------------------------------------------------------------------------------
+
 
 def _surface_desc(sc: SurfaceConstants, out: native.Surface) -> None:
     m = sc.model
@@ -114,8 +120,9 @@ def _friction_desc(ff: object, out: native.Friction, keep: list) -> None:
     elif t is road_mod.TimeSwitch:
         out.kind, out.i_a, out.i_b, out.a = native.FF_TIME, ff._i_before, ff._i_after, ff.t_switch_s
     elif t is road_mod.Patches:
-        rows = np.array([[x0, x1, y0, y1, float(idx)] for x0, x1, y0, y1, idx in ff._lookup],
-                        dtype=np.float64).reshape(-1, 5)
+        rows = np.array(
+            [[x0, x1, y0, y1, float(idx)] for x0, x1, y0, y1, idx in ff._lookup], dtype=np.float64
+        ).reshape(-1, 5)
         rows = np.ascontiguousarray(rows)
         keep.append(rows)
         out.kind, out.i_a, out.n_patches = native.FF_PATCHES, ff._i_base, len(rows)
@@ -127,7 +134,9 @@ def _friction_desc(ff: object, out: native.Friction, keep: list) -> None:
         raise NativeUnsupported(f"friction field {t.__module__}.{t.__qualname__} has no C version")
 
 
-def _height_nodes(hf: object) -> tuple[list[tuple[int, int, int, int, tuple, object, object]], list[int]]:
+def _height_nodes(
+    hf: object,
+) -> tuple[list[tuple[int, int, int, int, tuple, object, object]], list[int]]:
     """Flatten a height-field tree: nodes (kind, n_children, first_child, n, params, zl, zr)."""
     nodes: list = []
     children: list[int] = []
@@ -143,36 +152,66 @@ def _height_nodes(hf: object) -> tuple[list[tuple[int, int, int, int, tuple, obj
             zr = np.ascontiguousarray(h._zr_np, dtype=np.float64)
             if zl.shape != (h._n + 1,) or zr.shape != (h._n + 1,):
                 raise NativeUnsupported("Iso8608 track arrays are not n + 1 samples long")
-            nodes[idx] = (native.HF_ISO, 0, 0, int(h._n),
-                          (h.start_x_m, h._inv_dx, h.track_width_m, h.ramp_m), zl, zr)
+            nodes[idx] = (
+                native.HF_ISO,
+                0,
+                0,
+                int(h._n),
+                (h.start_x_m, h._inv_dx, h.track_width_m, h.ramp_m),
+                zl,
+                zr,
+            )
         elif t in (road_mod.Bump, road_mod.Pothole):
-            nodes[idx] = (native.HF_COSINE, 0, 0, 0,
-                          (h.x_m, h.length_m, h.y_min_m, h.y_max_m, h._signed()), None, None)
+            nodes[idx] = (
+                native.HF_COSINE,
+                0,
+                0,
+                0,
+                (h.x_m, h.length_m, h.y_min_m, h.y_max_m, h._signed()),
+                None,
+                None,
+            )
         elif t is road_mod.Sinusoid:
-            nodes[idx] = (native.HF_SINUSOID, 0, 0, 0,
-                          (h.amplitude_m, h.wavelength_m, h.phase_rad, h.start_x_m), None, None)
+            nodes[idx] = (
+                native.HF_SINUSOID,
+                0,
+                0,
+                0,
+                (h.amplitude_m, h.wavelength_m, h.phase_rad, h.start_x_m),
+                None,
+                None,
+            )
         elif t is road_mod.Composite:
             kids = [add(p) for p in h.parts]
             first = len(children)
             children.extend(kids)
             nodes[idx] = (native.HF_COMPOSITE, len(kids), first, 0, (), None, None)
         else:
-            raise NativeUnsupported(f"height field {t.__module__}.{t.__qualname__} has no C version")
+            raise NativeUnsupported(
+                f"height field {t.__module__}.{t.__qualname__} has no C version"
+            )
         return idx
 
     add(hf)
     return nodes, children
 
 
-_MODEL_KINDS = (tyre_mod.Burckhardt, tyre_mod.YiBurckhardt, tyre_mod.YiLogLinear, tyre_mod.Rational,
-                tyre_mod.MagicFormula)
+_MODEL_KINDS = (
+    tyre_mod.Burckhardt,
+    tyre_mod.YiBurckhardt,
+    tyre_mod.YiLogLinear,
+    tyre_mod.Rational,
+    tyre_mod.MagicFormula,
+)
 
 
 def _check_models(surfaces: Sequence[FrictionModel]) -> None:
     for m in surfaces:
         if type(m) not in _MODEL_KINDS:
             t = type(m)
-            raise NativeUnsupported(f"friction model {t.__module__}.{t.__qualname__} has no C version")
+            raise NativeUnsupported(
+                f"friction model {t.__module__}.{t.__qualname__} has no C version"
+            )
 
 
 class _SurfacesDesc:
@@ -207,10 +246,19 @@ class _RoadDesc:
 
 
 def _tyre_values(tyre: TyreParams) -> tuple[float, ...]:
-    return (tyre.unloaded_radius_m, tyre.vertical_stiffness_n_per_m, tyre.vertical_damping_ns_per_m,
-            tyre.relaxation_long_m, tyre.relaxation_lat_m, tyre.low_speed_mps,
-            tyre.low_speed_damping_s_per_m, tyre.rolling_resistance,
-            tyre.rolling_resistance_omega_radps, tyre.lateral_factor, tyre.pneumatic_trail_m)
+    return (
+        tyre.unloaded_radius_m,
+        tyre.vertical_stiffness_n_per_m,
+        tyre.vertical_damping_ns_per_m,
+        tyre.relaxation_long_m,
+        tyre.relaxation_lat_m,
+        tyre.low_speed_mps,
+        tyre.low_speed_damping_s_per_m,
+        tyre.rolling_resistance,
+        tyre.rolling_resistance_omega_radps,
+        tyre.lateral_factor,
+        tyre.pneumatic_trail_m,
+    )
 
 
 class _EnergyView(MutableMapping):
@@ -258,8 +306,20 @@ def _error_for(code: int) -> Exception:
     return SimulationError(f"native plant error code {code}")
 
 
-_PER_WHEEL = ("brake_torque_nm", "u_m", "w_m", "fz_n", "fx_n", "fy_n", "slip_x", "slip_y",
-              "omega_radps", "radius_m", "wheel_speed_mps", "penetration_m")
+_PER_WHEEL = (
+    "brake_torque_nm",
+    "u_m",
+    "w_m",
+    "fz_n",
+    "fx_n",
+    "fy_n",
+    "slip_x",
+    "slip_y",
+    "omega_radps",
+    "radius_m",
+    "wheel_speed_mps",
+    "penetration_m",
+)
 
 
 _SHARED = frozenset(_PER_WHEEL) | {"surface", "energy"}
@@ -299,11 +359,26 @@ class NativePlant(Plant):
         self._err_obj = None
         return self
 
-    def __init__(self, *, model: mujoco.MjModel, data: mujoco.MjData, road: Road,
-                 surfaces: Sequence[FrictionModel], tyre: TyreParams, aero: AeroParams,
-                 load_transfer_h_over_l: float = 0.0) -> None:
-        super().__init__(model=model, data=data, road=road, surfaces=surfaces, tyre=tyre, aero=aero,
-                         load_transfer_h_over_l=load_transfer_h_over_l)
+    def __init__(
+        self,
+        *,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        road: Road,
+        surfaces: Sequence[FrictionModel],
+        tyre: TyreParams,
+        aero: AeroParams,
+        load_transfer_h_over_l: float = 0.0,
+    ) -> None:
+        super().__init__(
+            model=model,
+            data=data,
+            road=road,
+            surfaces=surfaces,
+            tyre=tyre,
+            aero=aero,
+            load_transfer_h_over_l=load_transfer_h_over_l,
+        )
         st = self._st
         n = len(self.wheels)
         if n > native.MAX_WHEELS:
@@ -316,15 +391,19 @@ class NativePlant(Plant):
             setattr(self, name, row)
         self.surface = np.array(self.surface, dtype=np.int64)
         if set(self.energy) != set(native.ENERGY_KEYS):
-            raise SimulationError(f"NativePlant knows the energy terms {native.ENERGY_KEYS}, Plant has "
-                                  f"{tuple(self.energy)}: abs_mj/native is out of date")
+            raise SimulationError(
+                f"NativePlant knows the energy terms {native.ENERGY_KEYS}, Plant has "
+                f"{tuple(self.energy)}: abs_mj/native is out of date"
+            )
         energy = np.array([float(self.energy[k]) for k in native.ENERGY_KEYS])
         self._energy_arr = energy
         self.energy = _EnergyView(energy)
 
         d, m = data, model
-        self._mj = {name: getattr(d, name) for name in ("xpos", "xipos", "xmat", "cvel", "subtree_com",
-                                                          "xfrc_applied")}
+        self._mj = {
+            name: getattr(d, name)
+            for name in ("xpos", "xipos", "xmat", "cvel", "subtree_com", "xfrc_applied")
+        }
         self._mj["dof_frictionloss"] = m.dof_frictionloss
         for name, arr in self._mj.items():
             if arr.dtype != np.float64 or not arr.flags["C_CONTIGUOUS"]:
@@ -351,8 +430,20 @@ class NativePlant(Plant):
         # the pointer MuJoCo passes to the callback; compared only, never dereferenced
         st.data_addr = int(getattr(d, "_address", 0) or 0) or None
         b = self._wheel_buf
-        (st.brake, st.u, st.w, st.fz, st.fx, st.fy, st.sx, st.sy, st.omega, st.radius, st.speed,
-         st.pen) = (b[j].ctypes.data for j in range(len(_PER_WHEEL)))
+        (
+            st.brake,
+            st.u,
+            st.w,
+            st.fz,
+            st.fx,
+            st.fy,
+            st.sx,
+            st.sy,
+            st.omega,
+            st.radius,
+            st.speed,
+            st.pen,
+        ) = (b[j].ctypes.data for j in range(len(_PER_WHEEL)))
         st.surface = self.surface.ctypes.data
         st.energy = energy.ctypes.data
         self._addr = ctypes.addressof(st)
@@ -439,7 +530,9 @@ class NativePlant(Plant):
         try:
             desc = _SurfacesDesc(value)
         except NativeUnsupported as exc:
-            raise SimulationError(f"NativePlant.surface_consts: {exc}; use the Python Plant") from None
+            raise SimulationError(
+                f"NativePlant.surface_consts: {exc}; use the Python Plant"
+            ) from None
         self._st.surfaces = ctypes.addressof(desc.table)
         self._st.n_surfaces = desc.n
         self._surfaces_desc = desc
@@ -491,10 +584,12 @@ class NativePlant(Plant):
 
     # -- installation and stepping ----------------------------------------------------------------
     @contextlib.contextmanager
-    def installed(self) -> Iterator["NativePlant"]:
+    def installed(self) -> Iterator[NativePlant]:
         """Install the C callback for this plant for the duration of the block."""
         if plant_mod._active_plant is not None:
-            raise SimulationError("another Plant is already installed; MuJoCo callbacks are process-global")
+            raise SimulationError(
+                "another Plant is already installed; MuJoCo callbacks are process-global"
+            )
         plant_mod._active_plant = self
         self._lib.abs_install(self._addr)
         mujoco.set_mjcb_control(self._callback_ptr)
@@ -515,12 +610,23 @@ class NativePlant(Plant):
         when that path is not available (then the caller steps in Python). ``brake_addr`` and
         ``target_pa`` come from ``BrakeSystem.quiet_args``. Stops after a step in which the plant
         reported an error (``error`` then says which); returns the steps done."""
-        step = native.mj_step_address(self._callback_addr) if plant_mod._active_plant is self else None
+        step = (
+            native.mj_step_address(self._callback_addr) if plant_mod._active_plant is self else None
+        )
         if step is None:
             return 0
         m, d = self.model, self.data
-        return self._quiet(self._addr, brake_addr, target_pa, step, m._address, d._address, d.time,
-                           m.opt.timestep, n)
+        return self._quiet(
+            self._addr,
+            brake_addr,
+            target_pa,
+            step,
+            m._address,
+            d._address,
+            d.time,
+            m.opt.timestep,
+            n,
+        )
 
     def forward(self) -> None:
         """Recompute forces for the current state without advancing any tyre state."""
@@ -532,13 +638,23 @@ class NativePlant(Plant):
         raise SimulationError("NativePlant evaluates its forces in C; install it with installed()")
 
     # -- helpers for tests and benchmarks ---------------------------------------------------------
-    def native_horizontal_forces(self, k: int, *, vx_mps: float, vy_mps: float, omega_radps: float,
-                                 radius_m: float, load_n: float, u_m: float, w_m: float
-                                 ) -> tuple[float, float, float, float, float, float]:
+    def native_horizontal_forces(
+        self,
+        k: int,
+        *,
+        vx_mps: float,
+        vy_mps: float,
+        omega_radps: float,
+        radius_m: float,
+        load_n: float,
+        u_m: float,
+        w_m: float,
+    ) -> tuple[float, float, float, float, float, float]:
         """The C ``horizontal_forces`` for surface k (same arguments and result as the Python one)."""
         out = (ctypes.c_double * 6)()
-        code = self._lib.abs_horizontal_forces(self._addr, k, vx_mps, vy_mps, omega_radps, radius_m,
-                                               load_n, u_m, w_m, out)
+        code = self._lib.abs_horizontal_forces(
+            self._addr, k, vx_mps, vy_mps, omega_radps, radius_m, load_n, u_m, w_m, out
+        )
         if code:
             raise _error_for(code)
         return tuple(out)  # type: ignore[return-value]
@@ -554,18 +670,43 @@ class NativePlant(Plant):
     def native_body_velocity(self, body: int) -> np.ndarray:
         """The C body velocity (as mj_objectVelocity(BODY, body, flg_local=0))."""
         out = np.zeros(6)
-        self._lib.abs_body_velocity(self._addr, body, int(self.model.body_rootid[body]),
-                                    out.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
+        self._lib.abs_body_velocity(
+            self._addr,
+            body,
+            int(self.model.body_rootid[body]),
+            out.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+        )
         return out
 
-    def bench_horizontal_forces(self, k: int, n: int, *, vx_mps: float, vy_mps: float, omega_radps: float,
-                                radius_m: float, load_n: float, u_m: float, w_m: float) -> float:
+    def bench_horizontal_forces(
+        self,
+        k: int,
+        n: int,
+        *,
+        vx_mps: float,
+        vy_mps: float,
+        omega_radps: float,
+        radius_m: float,
+        load_n: float,
+        u_m: float,
+        w_m: float,
+    ) -> float:
         """Seconds per C ``horizontal_forces`` call, timed inside C over n calls."""
         sink = ctypes.c_double()
-        return self._lib.abs_bench_horizontal_forces(self._addr, k, vx_mps, vy_mps, omega_radps, radius_m,
-                                                     load_n, u_m, w_m, n, ctypes.byref(sink))
+        return self._lib.abs_bench_horizontal_forces(
+            self._addr,
+            k,
+            vx_mps,
+            vy_mps,
+            omega_radps,
+            radius_m,
+            load_n,
+            u_m,
+            w_m,
+            n,
+            ctypes.byref(sink),
+        )
 
     def bench_apply(self, n: int) -> float:
         """Seconds per whole plant evaluation (all wheels, unarmed), timed inside C over n calls."""
         return self._lib.abs_bench_apply(self._addr, n)
-

@@ -26,8 +26,16 @@ from abs_mj import models
 from abs_mj.errors import ModelError, SimulationError
 from abs_mj.road import Road
 from abs_mj.tyre import FrictionModel
-from abs_mj.tyre_force import (AeroParams, SurfaceConstants, TyreParams, drag_force, horizontal_forces,
-                               rolling_resistance_moment, slip_step, vertical_force)
+from abs_mj.tyre_force import (
+    AeroParams,
+    SurfaceConstants,
+    TyreParams,
+    drag_force,
+    horizontal_forces,
+    rolling_resistance_moment,
+    slip_step,
+    vertical_force,
+)
 
 WHEEL_KEYS: tuple[str, ...] = ("fl", "fr", "rl", "rr")
 MODELS_DIR = Path(models.__file__).resolve().parent
@@ -37,7 +45,7 @@ MODEL_FILES = {
     "quarter_mauer": "quarter_car_mauer.xml",
 }
 
-_active_plant: "Plant | None" = None
+_active_plant: Plant | None = None
 
 
 def model_path(name: str) -> Path:
@@ -45,7 +53,9 @@ def model_path(name: str) -> Path:
     try:
         return MODELS_DIR / MODEL_FILES[name]
     except KeyError:
-        raise ModelError(f"vehicle.model: unknown model {name!r}; allowed: {sorted(MODEL_FILES)}") from None
+        raise ModelError(
+            f"vehicle.model: unknown model {name!r}; allowed: {sorted(MODEL_FILES)}"
+        ) from None
 
 
 @dataclass(frozen=True)
@@ -76,9 +86,17 @@ class Plant:
     WHEEL_BLOCK_FIELDS: tuple[str, ...] = ()
     """Names of the per-wheel arrays kept as rows of one block (``wheel_block``); none here."""
 
-    def __init__(self, *, model: mujoco.MjModel, data: mujoco.MjData, road: Road,
-                 surfaces: Sequence[FrictionModel], tyre: TyreParams, aero: AeroParams,
-                 load_transfer_h_over_l: float = 0.0) -> None:
+    def __init__(
+        self,
+        *,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        road: Road,
+        surfaces: Sequence[FrictionModel],
+        tyre: TyreParams,
+        aero: AeroParams,
+        load_transfer_h_over_l: float = 0.0,
+    ) -> None:
         if len(surfaces) != len(road.friction.surfaces):
             raise ModelError("one friction model is needed per road surface")
         self.model = model
@@ -96,9 +114,15 @@ class Plant:
             if body < 0:
                 continue
             jnt = _find(model, mujoco.mjtObj.mjOBJ_JOINT, f"spin_{key}")
-            wheels.append(WheelIds(key=key, body=body, spin_dof=int(model.jnt_dofadr[jnt]),
-                                   spin_qpos=int(model.jnt_qposadr[jnt]),
-                                   axle="front" if key[0] == "f" else "rear"))
+            wheels.append(
+                WheelIds(
+                    key=key,
+                    body=body,
+                    spin_dof=int(model.jnt_dofadr[jnt]),
+                    spin_qpos=int(model.jnt_qposadr[jnt]),
+                    axle="front" if key[0] == "f" else "rear",
+                )
+            )
         if not wheels:
             raise ModelError("model has no body named wheel_fl/fr/rl/rr")
         self.wheels: tuple[WheelIds, ...] = tuple(wheels)
@@ -117,8 +141,13 @@ class Plant:
         self.surface = [0] * n
         self.penetration_m = [0.0] * n
         # Energy dissipated by our force elements [J], accumulated only in armed steps.
-        self.energy = {"tyre_slip": 0.0, "tyre_vertical_damping": 0.0, "rolling_resistance": 0.0,
-                       "aero": 0.0, "load_transfer": 0.0}
+        self.energy = {
+            "tyre_slip": 0.0,
+            "tyre_vertical_damping": 0.0,
+            "rolling_resistance": 0.0,
+            "aero": 0.0,
+            "load_transfer": 0.0,
+        }
         self.tyre_spring_energy_j = 0.0
         self.eval_time_s = 0.0  # sim time of the state the outputs were computed from
         self._armed = False
@@ -132,6 +161,7 @@ class Plant:
         gets the smallest slip reaching 99 % of the maximum, the slip a controller should hold.
         """
         from abs_mj.tyre import peak
+
         model = self.surface_consts[self.surface[i]].model
         v, fz = float(self.wheel_speed_mps[i]), float(self.fz_n[i])
         s_peak, mu_peak = peak(model, speed_mps=v, load_n=fz)
@@ -145,11 +175,13 @@ class Plant:
 
     # -- installation ---------------------------------------------------------------------------
     @contextlib.contextmanager
-    def installed(self) -> Iterator["Plant"]:
+    def installed(self) -> Iterator[Plant]:
         """Install this plant as MuJoCo's control callback for the duration of the block."""
         global _active_plant
         if _active_plant is not None:
-            raise SimulationError("another Plant is already installed; MuJoCo callbacks are process-global")
+            raise SimulationError(
+                "another Plant is already installed; MuJoCo callbacks are process-global"
+            )
         _active_plant = self
         mujoco.set_mjcb_control(self._callback)
         try:
@@ -241,10 +273,27 @@ class Plant:
             sc = self.surface_consts[k]
             u, w = self.u_m[i], self.w_m[i]
             if armed:
-                u, w = slip_step(p, vx_mps=vx, vy_mps=vy, omega_radps=omega, radius_m=radius,
-                                 u_m=u, w_m=w, dt_s=dt)
-            fx, fy, sx, sy, u, w = horizontal_forces(p, sc, vx_mps=vx, vy_mps=vy, omega_radps=omega,
-                                                     radius_m=radius, load_n=fz, u_m=u, w_m=w)
+                u, w = slip_step(
+                    p,
+                    vx_mps=vx,
+                    vy_mps=vy,
+                    omega_radps=omega,
+                    radius_m=radius,
+                    u_m=u,
+                    w_m=w,
+                    dt_s=dt,
+                )
+            fx, fy, sx, sy, u, w = horizontal_forces(
+                p,
+                sc,
+                vx_mps=vx,
+                vy_mps=vy,
+                omega_radps=omega,
+                radius_m=radius,
+                load_n=fz,
+                u_m=u,
+                w_m=w,
+            )
             my = rolling_resistance_moment(p, load_n=fz, omega_radps=omega, radius_m=radius)
             mz = -p.pneumatic_trail_m * fy
             fwx = fx * ex + fy * lx + fz * nx
@@ -318,4 +367,6 @@ def assert_finite(d: mujoco.MjData, *, where: str) -> None:
     """Raise SimulationError if the MuJoCo state has diverged."""
     # one reduction each: a NaN or inf anywhere makes the sum non-finite
     if not (math.isfinite(float(d.qpos.sum())) and math.isfinite(float(d.qvel.sum()))):
-        raise SimulationError(f"{where}: the simulation diverged (non-finite state) at t = {d.time:.4f} s")
+        raise SimulationError(
+            f"{where}: the simulation diverged (non-finite state) at t = {d.time:.4f} s"
+        )

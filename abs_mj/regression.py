@@ -48,10 +48,16 @@ def default_cases() -> list[Case]:
     controller; full: the full-car library x {rule_based, pi_slip, oracle}, straight stops x
     {none, rule_based, pi_slip, oracle}, and every paper scenario with its own controller."""
     from abs_mj import scenarios
+
     names = set(scenarios.names())
-    quick = [("split_mu_100_abs", "rule_based"), ("stop_100_dry_asphalt_abs", "rule_based"),
-             ("stop_100_dry_asphalt_no_abs", "none"), ("quarter_li_defined_road", "none"),
-             ("li2020_defined_road", "msmes_afsmc"), ("quarter_mauer_rough_ice", "fixed_pressure")]
+    quick = [
+        ("split_mu_100_abs", "rule_based"),
+        ("stop_100_dry_asphalt_abs", "rule_based"),
+        ("stop_100_dry_asphalt_no_abs", "none"),
+        ("quarter_li_defined_road", "none"),
+        ("li2020_defined_road", "msmes_afsmc"),
+        ("quarter_mauer_rough_ice", "fixed_pressure"),
+    ]
     cases = [Case(sc, c, "quick") for sc, c in quick if sc in names]
     seen = {c.key for c in cases}
 
@@ -62,8 +68,9 @@ def default_cases() -> list[Case]:
             cases.append(case)
 
     for sc in scenarios.names("abs"):
-        if sc.startswith("stop_100_") and not any(s in sc for s in ("dry_asphalt", "wet_asphalt", "snow",
-                                                                     "dry_cobblestone")):
+        if sc.startswith("stop_100_") and not any(
+            s in sc for s in ("dry_asphalt", "wet_asphalt", "snow", "dry_cobblestone")
+        ):
             continue
         for c in ("rule_based", "pi_slip", "oracle"):
             add(sc, c)
@@ -77,18 +84,22 @@ def default_cases() -> list[Case]:
 
 def measure(case: Case) -> dict[str, float]:
     """Run one case and return the regression metrics."""
-    from abs_mj.sim import Simulation
     from abs_mj import scenarios
+    from abs_mj.sim import Simulation
+
     sc = scenarios.load(case.scenario).replace(controller={"name": case.controller, "params": {}})
     r = Simulation(sc).run()
     if r.error:
         raise RuntimeError(f"{case.key}: run failed: {r.error}")
     m = r.metrics
-    return {"stopping_distance_m": m["stopping_distance_m"], "stopping_time_s": m["stopping_time_s"],
-            "max_lock_time_s": max(m["lock_time_above_15kmh_s"].values()),
-            "max_abs_yaw_rate_dps": m["max_abs_yaw_rate_dps"],
-            "max_heading_deviation_deg": m["max_heading_deviation_deg"],
-            "max_lateral_offset_m": m["max_lateral_offset_m"]}
+    return {
+        "stopping_distance_m": m["stopping_distance_m"],
+        "stopping_time_s": m["stopping_time_s"],
+        "max_lock_time_s": max(m["lock_time_above_15kmh_s"].values()),
+        "max_abs_yaw_rate_dps": m["max_abs_yaw_rate_dps"],
+        "max_heading_deviation_deg": m["max_heading_deviation_deg"],
+        "max_lateral_offset_m": m["max_lateral_offset_m"],
+    }
 
 
 def load_baselines(path: Path = BASELINE_FILE) -> dict[str, Any]:
@@ -97,8 +108,12 @@ def load_baselines(path: Path = BASELINE_FILE) -> dict[str, Any]:
     return json.loads(path.read_text())
 
 
-def compare(key: str, old: dict[str, float], new: dict[str, float],
-            tolerances: dict[str, dict[str, float]] = TOLERANCES) -> list[str]:
+def compare(
+    key: str,
+    old: dict[str, float],
+    new: dict[str, float],
+    tolerances: dict[str, dict[str, float]] = TOLERANCES,
+) -> list[str]:
     """Messages for every metric outside its tolerance (empty: the case passes)."""
     problems = []
     for metric, tol in tolerances.items():
@@ -114,8 +129,10 @@ def compare(key: str, old: dict[str, float], new: dict[str, float],
             continue
         allowed = max(tol["abs"], tol["rel"] * abs(a))
         if abs(b - a) > allowed:
-            problems.append(f"{key}: {metric}: old {a:.4f}, new {b:.4f}, tolerance +-{allowed:.4f} "
-                            f"(rel {tol['rel']}, abs {tol['abs']})")
+            problems.append(
+                f"{key}: {metric}: old {a:.4f}, new {b:.4f}, tolerance +-{allowed:.4f} "
+                f"(rel {tol['rel']}, abs {tol['abs']})"
+            )
     return problems
 
 
@@ -139,8 +156,11 @@ def versions() -> dict[str, str]:
 
 def version_differences(recorded: dict[str, str], current: dict[str, str]) -> list[str]:
     """'name: recorded -> current' for every recorded version that differs here."""
-    return [f"{k}: {v} -> {current.get(k, 'not installed')}" for k, v in sorted(recorded.items())
-            if current.get(k) != v]
+    return [
+        f"{k}: {v} -> {current.get(k, 'not installed')}"
+        for k, v in sorted(recorded.items())
+        if current.get(k) != v
+    ]
 
 
 def update(cases: Iterable[Case], path: Path = BASELINE_FILE) -> dict[str, Any]:
@@ -150,8 +170,10 @@ def update(cases: Iterable[Case], path: Path = BASELINE_FILE) -> dict[str, Any]:
     data["versions"] = versions()
     for case in cases:
         vals = measure(case)
-        data["cases"][case.key] = {"tier": case.tier,
-                                   **{k: (round(v, 6) if math.isfinite(v) else None) for k, v in vals.items()}}
+        data["cases"][case.key] = {
+            "tier": case.tier,
+            **{k: (round(v, 6) if math.isfinite(v) else None) for k, v in vals.items()},
+        }
     data["cases"] = dict(sorted(data["cases"].items()))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
@@ -160,7 +182,11 @@ def update(cases: Iterable[Case], path: Path = BASELINE_FILE) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="abs-mj baseline", description="Regression baselines")
-    ap.add_argument("--update", action="store_true", help="re-measure and rewrite tests/baselines/regression.json")
+    ap.add_argument(
+        "--update",
+        action="store_true",
+        help="re-measure and rewrite tests/baselines/regression.json",
+    )
     ap.add_argument("--tier", choices=("quick", "full", "all"), default="all")
     args = ap.parse_args(argv)
     cases = [c for c in default_cases() if args.tier == "all" or c.tier == args.tier]
@@ -171,8 +197,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     data = load_baselines()
     differ = version_differences(data.get("versions", {}), versions())
     if differ:
-        print(f"note: measured with other versions than the baselines ({'; '.join(differ)}); "
-              f"the pinned set is in constraints.txt")
+        print(
+            f"note: measured with other versions than the baselines ({'; '.join(differ)}); "
+            f"the pinned set is in constraints.txt"
+        )
     changed: list[str] = []
     missing: list[str] = []
     for c in cases:
@@ -188,8 +216,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if problems:
             changed.append(c.key)
     ok = len(cases) - len(changed) - len(missing)
-    print(f"\nbaseline: {ok} ok, {len(changed)} changed, {len(missing)} without a baseline"
-          + (f" (changed: {', '.join(changed)})" if changed else ""))
+    print(
+        f"\nbaseline: {ok} ok, {len(changed)} changed, {len(missing)} without a baseline"
+        + (f" (changed: {', '.join(changed)})" if changed else "")
+    )
     return 1 if changed or missing else 0
 
 

@@ -33,16 +33,16 @@ from typing import Any
 import numpy as np
 
 from abs_mj import controllers as controller_registry
+from abs_mj.controllers.baseline import FixedPressure, FixedPressureParams
 from abs_mj.scenario import Scenario
 from abs_mj.sim import RunResult, Simulation
-from abs_mj.controllers.baseline import FixedPressure, FixedPressureParams
 
 G = 9.81
 KMH = 1.0 / 3.6
 BRIEF_LOCK_S = 0.1
 """Longest locked spell above 15 km/h still counted as 'brief' [s] (R13-H gives no number: ours)."""
 LOCK_SLIP = 0.95
-LOW_SURFACE = "snow"          # Burckhardt peak 0.19: k <= 0.3
+LOW_SURFACE = "snow"  # Burckhardt peak 0.19: k <= 0.3
 HIGH_SURFACE = "wet_asphalt"  # Burckhardt peak 0.80: k about 0.8
 
 
@@ -72,29 +72,46 @@ class CertificationReport:
         return all(c.passed for c in self.checks)
 
     def table(self) -> str:
-        lines = [f"UN ECE R13-H Annex 6 checks for controller {self.controller!r}",
-                 f"{'check':62s} {'measured':>10s} {'limit':>12s}  result"]
+        lines = [
+            f"UN ECE R13-H Annex 6 checks for controller {self.controller!r}",
+            f"{'check':62s} {'measured':>10s} {'limit':>12s}  result",
+        ]
         for c in self.checks:
-            lines.append(f"{c.name:62s} {c.measured:10.3f} {c.relation:>3s} {c.limit:8.3f}  "
-                         f"{'PASS' if c.passed else 'FAIL'}{'  ' + c.note if c.note else ''}")
+            lines.append(
+                f"{c.name:62s} {c.measured:10.3f} {c.relation:>3s} {c.limit:8.3f}  "
+                f"{'PASS' if c.passed else 'FAIL'}{'  ' + c.note if c.note else ''}"
+            )
         lines.append("")
         lines.append("figures: " + ", ".join(f"{k} = {v:.3f}" for k, v in self.figures.items()))
         lines.append(f"overall: {'PASS' if self.passed else 'FAIL'}")
         return "\n".join(lines)
 
 
-def _scenario(*, name: str, friction: dict[str, Any], speed_kmh: float, controller: str,
-              params: dict[str, Any] | None = None, driver: dict[str, Any] | None = None,
-              brakes: dict[str, Any] | None = None, preset: str = "auto") -> Scenario:
-    return Scenario.from_mapping({
-        "brakes": brakes or {},
-        "name": name, "description": f"R13-H Annex 6: {name}", "follows": "UN ECE R13-H Annex 6",
-        "vehicle": {"model": "car", "initial_speed_kmh": speed_kmh},
-        "road": {"friction": friction},
-        "controller": {"name": controller, "params": params or {}, "preset": preset},
-        "driver": {"brake_onset_s": 0.1, "pedal": 1.0, **(driver or {})},
-        "sim": {"max_time_s": 20.0, "hold_after_stop_s": 0.0},
-    }, source=f"regulation: {name}")
+def _scenario(
+    *,
+    name: str,
+    friction: dict[str, Any],
+    speed_kmh: float,
+    controller: str,
+    params: dict[str, Any] | None = None,
+    driver: dict[str, Any] | None = None,
+    brakes: dict[str, Any] | None = None,
+    preset: str = "auto",
+) -> Scenario:
+    return Scenario.from_mapping(
+        {
+            "brakes": brakes or {},
+            "name": name,
+            "description": f"R13-H Annex 6: {name}",
+            "follows": "UN ECE R13-H Annex 6",
+            "vehicle": {"model": "car", "initial_speed_kmh": speed_kmh},
+            "road": {"friction": friction},
+            "controller": {"name": controller, "params": params or {}, "preset": preset},
+            "driver": {"brake_onset_s": 0.1, "pedal": 1.0, **(driver or {})},
+            "sim": {"max_time_s": 20.0, "hold_after_stop_s": 0.0},
+        },
+        source=f"regulation: {name}",
+    )
 
 
 def time_between(result: RunResult, *, v_hi_kmh: float, v_lo_kmh: float) -> float:
@@ -138,21 +155,40 @@ class VehicleFigures:
 
 def vehicle_figures() -> VehicleFigures:
     """P, F_f, F_r, h and E of the settled full car (measured on the model)."""
-    sim = Simulation(_scenario(name="static", friction={"type": "uniform", "surface": HIGH_SURFACE},
-                               speed_kmh=0.0, controller="none", driver={"pedal": 0.0}))
+    sim = Simulation(
+        _scenario(
+            name="static",
+            friction={"type": "uniform", "surface": HIGH_SURFACE},
+            speed_kmh=0.0,
+            controller="none",
+            driver={"pedal": 0.0},
+        )
+    )
     import mujoco
+
     r = sim.run()
     loads = r.static_loads_n
     d, m = sim.data, sim.model
     chassis = sim.plant.chassis
     mujoco.mj_forward(m, d)
     h = float(d.subtree_com[chassis][2])
-    return VehicleFigures(mass_kg=r.total_mass_kg, front_load_n=loads[0] + loads[1],
-                          rear_load_n=loads[2] + loads[3], cg_height_m=h, wheelbase_m=sim._wheelbase_m())
+    return VehicleFigures(
+        mass_kg=r.total_mass_kg,
+        front_load_n=loads[0] + loads[1],
+        rear_load_n=loads[2] + loads[3],
+        cg_height_m=h,
+        wheelbase_m=sim._wheelbase_m(),
+    )
 
 
-def axle_k(*, surface: str, axle: str, veh: VehicleFigures, max_bar: float = 200.0,
-           tolerance_bar: float = 0.5) -> tuple[float, float]:
+def axle_k(
+    *,
+    surface: str,
+    axle: str,
+    veh: VehicleFigures,
+    max_bar: float = 200.0,
+    tolerance_bar: float = 0.5,
+) -> tuple[float, float]:
     """k of one axle on one surface by the App. 2 procedure; returns (k, best z_m).
 
     The regulation raises the pressure run by run and keeps the best z_m of runs whose braked wheels
@@ -166,10 +202,16 @@ def axle_k(*, surface: str, axle: str, veh: VehicleFigures, max_bar: float = 200
         def factory(key: str) -> Any:
             on = (key[0] == "f") == (axle == "front")
             return FixedPressure(FixedPressureParams(pressure_bar=p if on else 0.0))
+
         # The k test measures the road, not the brakes: the proportioning valve is bypassed so the
         # rear brake can reach the adhesion limit (with it, the rear stops at ~66 bar).
-        sc = _scenario(name=f"k_{axle}_{surface}_{p:.1f}bar", friction={"type": "uniform", "surface": surface},
-                       speed_kmh=50.0, controller="none", brakes={"pedal": {"knee_slope": 1.0}})
+        sc = _scenario(
+            name=f"k_{axle}_{surface}_{p:.1f}bar",
+            friction={"type": "uniform", "surface": surface},
+            speed_kmh=50.0,
+            controller="none",
+            brakes={"pedal": {"knee_slope": 1.0}},
+        )
         r = Simulation(sc, controller_factory=factory).run()
         if longest_lock_s(r, wheels=braked, min_speed_kmh=20.0) > 0.0:
             return None  # the braked wheels locked above 20 km/h: this run does not count
@@ -205,66 +247,166 @@ def k_m(*, k_f: float, k_r: float, z_al: float, veh: VehicleFigures) -> float:
     return (k_f * f_dyn + k_r * r_dyn) / pg
 
 
-def certify(controller: str, *, params: dict[str, Any] | None = None, preset: str = "auto",
-            progress: Callable[[str], None] | None = None) -> CertificationReport:
+def certify(
+    controller: str,
+    *,
+    params: dict[str, Any] | None = None,
+    preset: str = "auto",
+    progress: Callable[[str], None] | None = None,
+) -> CertificationReport:
     """Run the whole Annex 6 set for one registered controller (``preset``: its parameter set,
     as the scenario field controller.preset; auto is the full-car set)."""
-    controller_registry.make(controller, params=params,  # fail early on a bad name or preset
-                             preset=controller_registry.resolve_preset(preset, vehicle_model="car"))
+    controller_registry.make(
+        controller,
+        params=params,  # fail early on a bad name or preset
+        preset=controller_registry.resolve_preset(preset, vehicle_model="car"),
+    )
     say = progress or (lambda _msg: None)
     rep = CertificationReport(controller=controller)
     veh = vehicle_figures()
-    rep.figures.update(P_kg=veh.mass_kg, F_f_n=veh.front_load_n, F_r_n=veh.rear_load_n,
-                       h_m=veh.cg_height_m, E_m=veh.wheelbase_m)
+    rep.figures.update(
+        P_kg=veh.mass_kg,
+        F_f_n=veh.front_load_n,
+        F_r_n=veh.rear_load_n,
+        h_m=veh.cg_height_m,
+        E_m=veh.wheelbase_m,
+    )
     k_surface: dict[str, float] = {}
     for label, surface in (("low", LOW_SURFACE), ("high", HIGH_SURFACE)):
         say(f"k test on {surface}")
         kf, _ = axle_k(surface=surface, axle="front", veh=veh)
         kr, _ = axle_k(surface=surface, axle="rear", veh=veh)
         say(f"z_AL on {surface}")
-        r = Simulation(_scenario(name=f"z_AL_{surface}", friction={"type": "uniform", "surface": surface},
-                                 speed_kmh=55.0, controller=controller, params=params,
-                                 preset=preset)).run()
+        r = Simulation(
+            _scenario(
+                name=f"z_AL_{surface}",
+                friction={"type": "uniform", "surface": surface},
+                speed_kmh=55.0,
+                controller=controller,
+                params=params,
+                preset=preset,
+            )
+        ).run()
         z_al = 0.849 / time_between(r, v_hi_kmh=45.0, v_lo_kmh=15.0)
         km = k_m(k_f=kf, k_r=kr, z_al=z_al, veh=veh)
         k_surface[label] = km
-        rep.figures.update({f"k_f_{label}": kf, f"k_r_{label}": kr, f"z_AL_{label}": z_al, f"k_M_{label}": km})
-        rep.checks.append(Check(f"adhesion utilisation z_AL / k_M, {surface}", z_al / km, 0.75, ">="))
-    if k_surface["low"] > 0.3 or k_surface["high"] < 0.5 or k_surface["high"] / k_surface["low"] < 2.0:
-        rep.checks.append(Check("surfaces: k_L <= 0.3, k_H >= 0.5, k_H / k_L >= 2 (test validity)",
-                                k_surface["high"] / k_surface["low"], 2.0, ">=", note="surface pair invalid"))
+        rep.figures.update(
+            {f"k_f_{label}": kf, f"k_r_{label}": kr, f"z_AL_{label}": z_al, f"k_M_{label}": km}
+        )
+        rep.checks.append(
+            Check(f"adhesion utilisation z_AL / k_M, {surface}", z_al / km, 0.75, ">=")
+        )
+    if (
+        k_surface["low"] > 0.3
+        or k_surface["high"] < 0.5
+        or k_surface["high"] / k_surface["low"] < 2.0
+    ):
+        rep.checks.append(
+            Check(
+                "surfaces: k_L <= 0.3, k_H >= 0.5, k_H / k_L >= 2 (test validity)",
+                k_surface["high"] / k_surface["low"],
+                2.0,
+                ">=",
+                note="surface pair invalid",
+            )
+        )
     lock_cases: list[tuple[str, dict[str, Any], float, dict[str, Any] | None]] = []
     for surface in (LOW_SURFACE, HIGH_SURFACE):
         for v in (40.0, 120.0):
-            lock_cases.append((f"sudden full pedal {v:.0f} km/h, {surface}",
-                               {"type": "uniform", "surface": surface}, v, None))
-    lock_cases.append(("high-to-low transition", {"type": "mu_jump", "before": HIGH_SURFACE,
-                                                   "after": LOW_SURFACE, "x_jump_m": 15.0}, 80.0, None))
-    lock_cases.append(("low-to-high transition", {"type": "mu_jump", "before": LOW_SURFACE,
-                                                   "after": HIGH_SURFACE, "x_jump_m": 25.0}, 50.0, None))
-    lock_cases.append(("split mu 50 km/h", {"type": "split_mu", "left": HIGH_SURFACE, "right": LOW_SURFACE},
-                       50.0, {"steering": "lane_keep"}))
+            lock_cases.append(
+                (
+                    f"sudden full pedal {v:.0f} km/h, {surface}",
+                    {"type": "uniform", "surface": surface},
+                    v,
+                    None,
+                )
+            )
+    lock_cases.append(
+        (
+            "high-to-low transition",
+            {"type": "mu_jump", "before": HIGH_SURFACE, "after": LOW_SURFACE, "x_jump_m": 15.0},
+            80.0,
+            None,
+        )
+    )
+    lock_cases.append(
+        (
+            "low-to-high transition",
+            {"type": "mu_jump", "before": LOW_SURFACE, "after": HIGH_SURFACE, "x_jump_m": 25.0},
+            50.0,
+            None,
+        )
+    )
+    lock_cases.append(
+        (
+            "split mu 50 km/h",
+            {"type": "split_mu", "left": HIGH_SURFACE, "right": LOW_SURFACE},
+            50.0,
+            {"steering": "lane_keep"},
+        )
+    )
     for name, friction, v, driver in lock_cases:
         say(name)
-        r = Simulation(_scenario(name=name, friction=friction, speed_kmh=v, controller=controller,
-                                 params=params, driver=driver, preset=preset)).run()
-        rep.checks.append(Check(f"longest lock above 15 km/h [s]: {name}",
-                                longest_lock_s(r, wheels=range(4), min_speed_kmh=15.0), BRIEF_LOCK_S, "<="))
+        r = Simulation(
+            _scenario(
+                name=name,
+                friction=friction,
+                speed_kmh=v,
+                controller=controller,
+                params=params,
+                driver=driver,
+                preset=preset,
+            )
+        ).run()
+        rep.checks.append(
+            Check(
+                f"longest lock above 15 km/h [s]: {name}",
+                longest_lock_s(r, wheels=range(4), min_speed_kmh=15.0),
+                BRIEF_LOCK_S,
+                "<=",
+            )
+        )
         if name == "low-to-high transition":
-            rep.checks.append(Check("low-to-high: deceleration rises after the transition [ratio]",
-                                    _decel_ratio(r, x_jump_m=25.0), 1.0, ">="))
+            rep.checks.append(
+                Check(
+                    "low-to-high: deceleration rises after the transition [ratio]",
+                    _decel_ratio(r, x_jump_m=25.0),
+                    1.0,
+                    ">=",
+                )
+            )
         if name.startswith("split mu"):
             k_l, k_h = k_surface["low"], k_surface["high"]
             z_mals = 0.849 / time_between(r, v_hi_kmh=45.0, v_lo_kmh=15.0)
             rep.figures["z_MALS"] = z_mals
-            rep.checks.append(Check("split mu: z_MALS >= 0.75 (4 k_L + k_H) / 5", z_mals,
-                                    0.75 * (4 * k_l + k_h) / 5, ">="))
+            rep.checks.append(
+                Check(
+                    "split mu: z_MALS >= 0.75 (4 k_L + k_H) / 5",
+                    z_mals,
+                    0.75 * (4 * k_l + k_h) / 5,
+                    ">=",
+                )
+            )
             rep.checks.append(Check("split mu: z_MALS >= k_L", z_mals, k_l, ">="))
             m = r.metrics
-            rep.checks.append(Check("split mu: steering correction in the first 2 s [deg]",
-                                    m["max_steering_correction_first_2s_deg"], 120.0, "<=", note="(check)"))
-            rep.checks.append(Check("split mu: steering correction in all [deg]",
-                                    m["max_steering_correction_deg"], 240.0, "<=", note="(check)"))
+            rep.checks.append(
+                Check(
+                    "split mu: steering correction in the first 2 s [deg]",
+                    m["max_steering_correction_first_2s_deg"],
+                    120.0,
+                    "<=",
+                    note="(check)",
+                )
+            )
+            rep.checks.append(
+                Check(
+                    "split mu: steering correction in all [deg]",
+                    m["max_steering_correction_deg"],
+                    240.0,
+                    "<=",
+                    note="(check)",
+                )
+            )
     return rep
 
 

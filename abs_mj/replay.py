@@ -25,8 +25,18 @@ from abs_mj.interfaces import COMMAND_KINDS, encode_command
 from abs_mj.log import McapLogger, RunLog, decode_measurement, read_run, software_versions
 from abs_mj.log import model_file as _model_file
 
-__all__ = ["CheckResult", "Difference", "RerunResult", "ReplayError", "build_simulation", "check", "compare",
-           "compare_logs", "rerun", "signal_differences"]
+__all__ = [
+    "CheckResult",
+    "Difference",
+    "RerunResult",
+    "ReplayError",
+    "build_simulation",
+    "check",
+    "compare",
+    "compare_logs",
+    "rerun",
+    "signal_differences",
+]
 
 IGNORED_KEYS = frozenset({"wall_time_s"})
 """Fields that legitimately differ between two runs of the same scenario (wall-clock measurements)."""
@@ -34,14 +44,18 @@ IGNORED_PATHS = frozenset({".metrics.can.channel"})
 """... and paths (the CAN bridge's virtual channel name holds the process id)."""
 
 
-
-
 def scenario_wheels(scenario: Any) -> tuple[str, ...]:
     """The wheels of the scenario's vehicle model, in the plant's order (from the MJCF bodies)."""
     import mujoco
+
     from abs_mj.plant import WHEEL_KEYS
+
     model = mujoco.MjModel.from_xml_path(str(_model_file(scenario)))
-    return tuple(k for k in WHEEL_KEYS if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{k}") >= 0)
+    return tuple(
+        k
+        for k in WHEEL_KEYS
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{k}") >= 0
+    )
 
 
 def can_control_path(scenario: Any) -> Any | None:
@@ -51,6 +65,7 @@ def can_control_path(scenario: Any) -> Any | None:
     if not spec.get("enabled"):
         return None
     from abs_mj.sim import Simulation
+
     return Simulation(scenario).control
 
 
@@ -58,10 +73,12 @@ def build_simulation(scenario: Any, *, observers: Sequence[Any] = ()) -> Any:
     """The Simulation ``abs-mj run`` builds for a scenario (one place, so a rerun matches a run);
     the Simulation itself chooses in-process controllers or the CAN bridge's path."""
     from abs_mj.sim import Simulation
+
     return Simulation(scenario, observers=list(observers))
 
 
 # -- open-loop check ---------------------------------------------------------------------------------------
+
 
 @dataclasses.dataclass
 class CheckResult:
@@ -76,8 +93,10 @@ class CheckResult:
     notes: list[str] = dataclasses.field(default_factory=list)
 
     def text(self) -> str:
-        head = (f"replay --check: {'OK' if self.ok else 'MISMATCH'}: {self.steps} control instants, "
-                f"{self.commands} commands compared, source: {self.source}")
+        head = (
+            f"replay --check: {'OK' if self.ok else 'MISMATCH'}: {self.steps} control instants, "
+            f"{self.commands} commands compared, source: {self.source}"
+        )
         lines = [head] + [f"  note: {n}" for n in self.notes]
         if self.mismatch:
             lines.append(f"  first mismatch: {self.mismatch}")
@@ -99,21 +118,27 @@ def _fmt_cmd(kind: int, value: float) -> str:
 
 def _controllers_for(log: RunLog, scenario: Any) -> tuple[list[Any], Any, list[str]]:
     from abs_mj.sim import make_controllers
+
     ctrl = scenario.config["controller"]
     notes: list[str] = []
     wheels = log.wheels
     try:
         cs, coord = make_controllers(scenario.config, n_wheels=len(wheels))
     except AbsMjError as exc:
-        raise ReplayError(f"{log.path}: cannot build the logged controller {ctrl['name']!r}: {exc}") from None
+        raise ReplayError(
+            f"{log.path}: cannot build the logged controller {ctrl['name']!r}: {exc}"
+        ) from None
     logged = log.run_info.get("controller_classes")
     if logged:
         import json
+
         names = json.loads(logged)
         now = [type(c).__name__ for c in cs]
         if names != now:
-            notes.append(f"the run's controller classes were {names}, the registry now builds {now} "
-                         f"(a custom controller_factory?)")
+            notes.append(
+                f"the run's controller classes were {names}, the registry now builds {now} "
+                f"(a custom controller_factory?)"
+            )
     if log.run_info.get("control_path", "DirectControl") != "DirectControl":
         notes.append(f"the run used control path {log.run_info['control_path']}")
     for c in cs:
@@ -123,11 +148,17 @@ def _controllers_for(log: RunLog, scenario: Any) -> tuple[list[Any], Any, list[s
     return cs, coord, notes
 
 
-def _logged_steps(log: RunLog) -> Iterable[tuple[float, list[Any], list[bool], list[tuple[int, float]]]]:
+def _logged_steps(
+    log: RunLog,
+) -> Iterable[tuple[float, list[Any], list[bool], list[tuple[int, float]]]]:
     wheels = log.wheels
     for step in log.control_steps:
-        yield (step["t_s"], [decode_measurement(step[w], w) for w in wheels], [bool(step[w]["due"]) for w in wheels],
-               [(int(step[w]["command_kind"]), float(step[w]["command_value"])) for w in wheels])
+        yield (
+            step["t_s"],
+            [decode_measurement(step[w], w) for w in wheels],
+            [bool(step[w]["due"]) for w in wheels],
+            [(int(step[w]["command_kind"]), float(step[w]["command_value"])) for w in wheels],
+        )
 
 
 def check(log: RunLog | str, *, source: str = "auto") -> CheckResult:
@@ -144,38 +175,59 @@ def check(log: RunLog | str, *, source: str = "auto") -> CheckResult:
     wheels = log.wheels
     steps = log.control_steps
     if not steps:
-        raise ReplayError(f"{log.path}: the log has no /controller messages (no control instant was logged: "
-                          f"did braking start? was the control path tapped?)")
+        raise ReplayError(
+            f"{log.path}: the log has no /controller messages (no control instant was logged: "
+            f"did braking start? was the control path tapped?)"
+        )
     cs, coord, notes = _controllers_for(log, scenario)
     if log.truncated:
-        notes.append(f"the log is incomplete ({log.problem}); checking the {len(steps)} control instants it holds")
+        notes.append(
+            f"the log is incomplete ({log.problem}); checking the {len(steps)} control instants it holds"
+        )
     feed: Iterable[tuple[float, list[Any], list[bool]]]
     frames = log.can_frames
     over_can = log.run_info.get("control_path") == "CanControlPath"
     if source == "can" and not frames:
         raise ReplayError(f"{log.path}: the log has no CAN frames (/can)")
     if source == "can" and not over_can:
-        raise ReplayError(f"{log.path}: the run's controllers did not work from CAN frames "
-                          f"(control path {log.run_info.get('control_path', '?')})")
+        raise ReplayError(
+            f"{log.path}: the run's controllers did not work from CAN frames "
+            f"(control path {log.run_info.get('control_path', '?')})"
+        )
     if over_can and (source == "can" or (source == "auto" and frames)):
         return _check_can(log, scenario, notes)
     if over_can:
         return _check_can_measurements(log, scenario, notes)
     feed = ((t, m, d) for t, m, d, _ in _logged_steps(log))
     used = "measurements"
-    logged = [(s["t_s"], [(int(s[w]["command_kind"]), float(s[w]["command_value"])) for w in wheels])
-              for s in steps]
+    logged = [
+        (s["t_s"], [(int(s[w]["command_kind"]), float(s[w]["command_value"])) for w in wheels])
+        for s in steps
+    ]
     prev: list[Any] = [None] * len(wheels)
     n = 0
     k = -1
     for k, (t, meas, due) in enumerate(feed):
         if k >= len(logged):
-            return CheckResult(False, k, n, used, f"the replay produced more control instants than the "
-                                                  f"log holds ({len(logged)}); extra one at t = {t:.6f} s", notes)
+            return CheckResult(
+                False,
+                k,
+                n,
+                used,
+                f"the replay produced more control instants than the "
+                f"log holds ({len(logged)}); extra one at t = {t:.6f} s",
+                notes,
+            )
         t_log, want = logged[k]
         if abs(t - t_log) > 1e-9:
-            return CheckResult(False, k, n, used, f"control instant {k}: replay at t = {t:.6f} s, log at "
-                                                  f"t = {t_log:.6f} s", notes)
+            return CheckResult(
+                False,
+                k,
+                n,
+                used,
+                f"control instant {k}: replay at t = {t:.6f} s, log at t = {t_log:.6f} s",
+                notes,
+            )
         out = list(prev)
         for i, c in enumerate(cs):
             if due[i]:
@@ -188,14 +240,26 @@ def check(log: RunLog | str, *, source: str = "auto") -> CheckResult:
             n += 1
             if got != want[i]:
                 m = meas[i]
-                return CheckResult(False, k + 1, n, used,
-                                   f"control instant {k} at t = {t:.6f} s, wheel {w}: logged "
-                                   f"{_fmt_cmd(*want[i])}, replayed {_fmt_cmd(*got)} (measurement: wheel speed "
-                                   f"{m.wheel_speed_radps:.6g} rad/s, reference {m.reference_speed_mps:.6g} m/s, "
-                                   f"due {due[i]})", notes)
+                return CheckResult(
+                    False,
+                    k + 1,
+                    n,
+                    used,
+                    f"control instant {k} at t = {t:.6f} s, wheel {w}: logged "
+                    f"{_fmt_cmd(*want[i])}, replayed {_fmt_cmd(*got)} (measurement: wheel speed "
+                    f"{m.wheel_speed_radps:.6g} rad/s, reference {m.reference_speed_mps:.6g} m/s, "
+                    f"due {due[i]})",
+                    notes,
+                )
     if k + 1 < len(logged):
-        return CheckResult(False, k + 1, n, used, f"the replay produced {k + 1} control instants, the log holds "
-                                                  f"{len(logged)}", notes)
+        return CheckResult(
+            False,
+            k + 1,
+            n,
+            used,
+            f"the replay produced {k + 1} control instants, the log holds {len(logged)}",
+            notes,
+        )
     return CheckResult(True, len(logged), n, used, None, notes)
 
 
@@ -207,7 +271,9 @@ def _can_nodes(log: RunLog, scenario: Any) -> tuple[Any, list[Any], Any]:
 
     path = can_control_path(scenario)
     if path is None:
-        raise ReplayError(f"{log.path}: the stored scenario has no [can] enabled = true, but the run used the CAN path")
+        raise ReplayError(
+            f"{log.path}: the stored scenario has no [can] enabled = true, but the run used the CAN path"
+        )
 
     class Collector:
         def __init__(self) -> None:
@@ -221,9 +287,19 @@ def _can_nodes(log: RunLog, scenario: Any) -> tuple[Any, list[Any], Any]:
     for w, c in zip(log.wheels, path.controllers):
         codec = Codec()
         port = Port(codec, wire=wire, direction="rx", name=f"ctrl_{w}")
-        nodes.append(ControllerNode(None, c, wheel=w, wheels=log.wheels, settings=path.config.controller,
-                                    nominal_radius_m=path.nominal_radius_m, stale_after_s=path.stale_after_s,
-                                    codec=codec, port=port))
+        nodes.append(
+            ControllerNode(
+                None,
+                c,
+                wheel=w,
+                wheels=log.wheels,
+                settings=path.config.controller,
+                nominal_radius_m=path.nominal_radius_m,
+                stale_after_s=path.stale_after_s,
+                codec=codec,
+                port=port,
+            )
+        )
     return path, nodes, wire
 
 
@@ -232,7 +308,9 @@ def _check_can(log: RunLog, scenario: Any, notes: list[str]) -> CheckResult:
     controller nodes; at each logged control instant each due node runs; its measurement (decoded from
     the frames), its command, and at the end its command frames must equal the logged ones."""
     import can
+
     from abs_mj.can_bridge import dbc
+
     path, nodes, wire = _can_nodes(log, scenario)
     wheels = log.wheels
     own_ids = [n.codec.frame_id(dbc.command_message(w)) for n, w in zip(nodes, wheels)]
@@ -241,21 +319,29 @@ def _check_can(log: RunLog, scenario: Any, notes: list[str]) -> CheckResult:
     steps = log.messages.get("/controller", [])
     sseq = log.sequence.get("/controller", [])
     if len(fseq) != len(frames) or len(sseq) != len(steps) or (fseq and not any(fseq)):
-        raise ReplayError(f"{log.path}: the log has no message sequence numbers to order CAN frames and "
-                          f"control instants (written by an older abs-mj)")
+        raise ReplayError(
+            f"{log.path}: the log has no message sequence numbers to order CAN frames and "
+            f"control instants (written by an older abs-mj)"
+        )
     j = 0
     n = 0
     for k, ((_, step), seq) in enumerate(zip(steps, sseq)):
         t = step["t_s"]
         while j < len(frames) and fseq[j] < seq:
             f = frames[j][1]
-            msg = can.Message(arbitration_id=f["arbitration_id"], data=bytes(f["data"]), is_extended_id=bool(
-                f.get("is_extended_id", False)), timestamp=f["t_s"])
+            msg = can.Message(
+                arbitration_id=f["arbitration_id"],
+                data=bytes(f["data"]),
+                is_extended_id=bool(f.get("is_extended_id", False)),
+                timestamp=f["t_s"],
+            )
             for node, own in zip(nodes, own_ids):
-                if not (f.get("direction") == "rx" and f["arbitration_id"] == own):  # a node does not hear itself
+                if not (
+                    f.get("direction") == "rx" and f["arbitration_id"] == own
+                ):  # a node does not hear itself
                     node.receive(msg, f["t_s"])
             j += 1
-        for i, (node, w) in enumerate(zip(nodes, wheels)):
+        for _i, (node, w) in enumerate(zip(nodes, wheels)):
             row = step[w]
             want = (int(row["command_kind"]), float(row["command_value"]))
             if row["due"]:
@@ -268,31 +354,66 @@ def _check_can(log: RunLog, scenario: Any, notes: list[str]) -> CheckResult:
             n += 1
             where = f"control instant {k} at t = {t:.6f} s, wheel {w}"
             if bool(row.get("stepped", stepped)) != stepped:
-                return CheckResult(False, k + 1, n, "can", f"{where}: the node {'stepped' if stepped else 'did not step'}"
-                                                           f" its controller, the log says the opposite", notes)
+                return CheckResult(
+                    False,
+                    k + 1,
+                    n,
+                    "can",
+                    f"{where}: the node {'stepped' if stepped else 'did not step'}"
+                    f" its controller, the log says the opposite",
+                    notes,
+                )
             if stepped and "wheel_speed_radps" in row:
                 logged = decode_measurement(row, w)
                 if logged != node.last_measurement:
-                    diff = [f"{fld.name} {getattr(logged, fld.name)!r} vs {getattr(node.last_measurement, fld.name)!r}"
-                            for fld in dataclasses.fields(logged)
-                            if getattr(logged, fld.name) != getattr(node.last_measurement, fld.name)]
-                    return CheckResult(False, k + 1, n, "can", f"{where}: measurement decoded from the frames "
-                                                               f"differs from the logged one: {'; '.join(diff)}", notes)
+                    diff = [
+                        f"{fld.name} {getattr(logged, fld.name)!r} vs {getattr(node.last_measurement, fld.name)!r}"
+                        for fld in dataclasses.fields(logged)
+                        if getattr(logged, fld.name) != getattr(node.last_measurement, fld.name)
+                    ]
+                    return CheckResult(
+                        False,
+                        k + 1,
+                        n,
+                        "can",
+                        f"{where}: measurement decoded from the frames "
+                        f"differs from the logged one: {'; '.join(diff)}",
+                        notes,
+                    )
             if got != want:
-                return CheckResult(False, k + 1, n, "can", f"{where}: logged {_fmt_cmd(*want)}, replayed "
-                                                           f"{_fmt_cmd(*got)} (fallback {node.fallback})", notes)
+                return CheckResult(
+                    False,
+                    k + 1,
+                    n,
+                    "can",
+                    f"{where}: logged {_fmt_cmd(*want)}, replayed "
+                    f"{_fmt_cmd(*got)} (fallback {node.fallback})",
+                    notes,
+                )
     # the command frames, byte for byte (fault injection on the nodes' ports changes what reaches the bus)
-    logged_cmd = [f for _, f in frames if f.get("direction") == "rx" and f["arbitration_id"] in own_ids]
+    logged_cmd = [
+        f for _, f in frames if f.get("direction") == "rx" and f["arbitration_id"] in own_ids
+    ]
     if path.config.faults.any:
-        notes.append("faults were injected: command frames not compared byte for byte (only commands)")
+        notes.append(
+            "faults were injected: command frames not compared byte for byte (only commands)"
+        )
     else:
         sent = [m for m in wire.sent]
         m_ = min(len(sent), len(logged_cmd))
         for a_, (mine, theirs) in enumerate(zip(sent[:m_], logged_cmd[:m_])):
-            if mine.arbitration_id != theirs["arbitration_id"] or bytes(mine.data) != bytes(theirs["data"]):
-                return CheckResult(False, len(steps), n, "can",
-                                   f"command frame {a_} (id 0x{theirs['arbitration_id']:03X}, t = {theirs['t_s']:.6f} s):"
-                                   f" logged {bytes(theirs['data']).hex()}, replayed {bytes(mine.data).hex()}", notes)
+            if mine.arbitration_id != theirs["arbitration_id"] or bytes(mine.data) != bytes(
+                theirs["data"]
+            ):
+                return CheckResult(
+                    False,
+                    len(steps),
+                    n,
+                    "can",
+                    f"command frame {a_} (id 0x{theirs['arbitration_id']:03X}, t = {theirs['t_s']:.6f} s):"
+                    f" logged {bytes(theirs['data']).hex()}, replayed {bytes(mine.data).hex()}",
+                    notes,
+                )
         notes.append(f"{m_} command frames equal byte for byte")
     notes.append(f"fed {j} logged CAN frames to fresh controller nodes")
     return CheckResult(True, len(steps), n, "can", None, notes)
@@ -317,14 +438,23 @@ def _check_can_measurements(log: RunLog, scenario: Any, notes: list[str]) -> Che
             want = (int(row["command_kind"]), float(row["command_value"]))
             n += 1
             if got != want:
-                return CheckResult(False, k + 1, n, "measurements",
-                                   f"control instant {k} at t = {step['t_s']:.6f} s, wheel {w}: logged "
-                                   f"{_fmt_cmd(*want)}, replayed {_fmt_cmd(*got)}", notes)
-    notes.append(f"CAN run: {skipped} node instants without a controller step (stale data, fallback) not compared")
+                return CheckResult(
+                    False,
+                    k + 1,
+                    n,
+                    "measurements",
+                    f"control instant {k} at t = {step['t_s']:.6f} s, wheel {w}: logged "
+                    f"{_fmt_cmd(*want)}, replayed {_fmt_cmd(*got)}",
+                    notes,
+                )
+    notes.append(
+        f"CAN run: {skipped} node instants without a controller step (stale data, fallback) not compared"
+    )
     return CheckResult(True, len(log.control_steps), n, "measurements", None, notes)
 
 
 # -- comparing logs ------------------------------------------------------------------------------------------
+
 
 @dataclasses.dataclass
 class Difference:
@@ -338,7 +468,11 @@ class Difference:
 
     @property
     def relative(self) -> float:
-        return self.max_abs / self.scale if self.scale > 0 else (0.0 if self.max_abs == 0 else math.inf)
+        return (
+            self.max_abs / self.scale
+            if self.scale > 0
+            else (0.0 if self.max_abs == 0 else math.inf)
+        )
 
 
 def _columns(log: RunLog) -> dict[str, np.ndarray]:
@@ -410,7 +544,9 @@ def _first_difference(x: Any, y: Any, path: str = "") -> str | None:
             if r:
                 return r
         return None
-    if x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y)):
+    if x == y or (
+        isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y)
+    ):
         return None
     if isinstance(x, (int, float)) and isinstance(y, (int, float)) and not isinstance(x, bool):
         return f"{path}: {x!r} vs {y!r} (difference {y - x:.3g})"
@@ -451,8 +587,10 @@ class RerunResult:
         n_sig = len(self.signals)
         n_rows = len(self.log.signals.get("t_s", ()))
         if self.identical:
-            head = (f"replay --rerun: IDENTICAL: {self.messages_compared} messages on {len(self.log.messages)} "
-                    f"topics, {n_sig} signals x {n_rows} samples")
+            head = (
+                f"replay --rerun: IDENTICAL: {self.messages_compared} messages on {len(self.log.messages)} "
+                f"topics, {n_sig} signals x {n_rows} samples"
+            )
         else:
             head = f"replay --rerun: DIFFERENT: {len(self.differences)} topic(s) differ"
         lines = [head] + [f"  note: {n}" for n in self.notes]
@@ -461,8 +599,10 @@ class RerunResult:
         big = [d for d in self.signals if d.max_abs > 0][:top]
         if big:
             lines.append("  largest signal differences (file vs rerun):")
-            lines += [f"    {d.name:28s} {d.max_abs:12.4g} at t = {d.t_s:8.4f} s ({d.a:.6g} vs {d.b:.6g})"
-                      for d in big]
+            lines += [
+                f"    {d.name:28s} {d.max_abs:12.4g} at t = {d.t_s:8.4f} s ({d.a:.6g} vs {d.b:.6g})"
+                for d in big
+            ]
         return "\n".join(lines)
 
 
@@ -479,7 +619,9 @@ def _version_notes(log: RunLog) -> list[str]:
             scen = log.scenario()
             cur = hashlib.sha256(_model_file(scen).read_bytes()).hexdigest()
             if cur != sha:
-                notes.append("the installed model XML differs from the one stored in the log (model.xml)")
+                notes.append(
+                    "the installed model XML differs from the one stored in the log (model.xml)"
+                )
         except (OSError, AbsMjError):
             pass
     return notes
@@ -492,8 +634,12 @@ def rerun(log: RunLog | str) -> RerunResult:
     scenario = log.scenario()
     info = log.run_info
     buf = io.BytesIO()
-    logger = McapLogger(buf, tf_period_s=float(info.get("tf_period_s", 0.01)),
-                        qpos_period_s=float(info.get("qpos_period_s", 0.01)), every=int(info.get("row_stride", 1)))
+    logger = McapLogger(
+        buf,
+        tf_period_s=float(info.get("tf_period_s", 0.01)),
+        qpos_period_s=float(info.get("qpos_period_s", 0.01)),
+        every=int(info.get("row_stride", 1)),
+    )
     with logger:
         build_simulation(scenario, observers=[logger]).run()
     buf.seek(0)
@@ -504,17 +650,20 @@ def rerun(log: RunLog | str) -> RerunResult:
         skip = ["/metrics"]
         n = {k: len(v) for k, v in log.messages.items()}
         for k, v in new.messages.items():
-            del v[n.get(k, 0):]
+            del v[n.get(k, 0) :]
         new._signals = None
     else:
         skip = []
     diffs = compare_logs(log, new, skip_topics=skip)
     sig = signal_differences(log, new)
     count = sum(len(v) for k, v in log.messages.items() if k not in skip)
-    return RerunResult(not diffs and all(d.max_abs == 0 for d in sig), diffs, sig, notes, count, log, new)
+    return RerunResult(
+        not diffs and all(d.max_abs == 0 for d in sig), diffs, sig, notes, count, log, new
+    )
 
 
 # -- compare two runs ----------------------------------------------------------------------------------------
+
 
 def _flat_metrics(m: dict[str, Any] | None, prefix: str = "") -> dict[str, Any]:
     out: dict[str, Any] = {}
@@ -542,8 +691,10 @@ def compare(a: RunLog | str, b: RunLog | str, *, top: int = 12) -> str:
         a = read_run(a, allow_truncated=True)
     if isinstance(b, str):
         b = read_run(b, allow_truncated=True)
-    lines = [f"A: {a.path}  ({a.run_info.get('scenario', '?')}, controller {a.run_info.get('controller', '?')})",
-             f"B: {b.path}  ({b.run_info.get('scenario', '?')}, controller {b.run_info.get('controller', '?')})"]
+    lines = [
+        f"A: {a.path}  ({a.run_info.get('scenario', '?')}, controller {a.run_info.get('controller', '?')})",
+        f"B: {b.path}  ({b.run_info.get('scenario', '?')}, controller {b.run_info.get('controller', '?')})",
+    ]
     for tag, lg in (("A", a), ("B", b)):
         if lg.problem:
             lines.append(f"{tag} is incomplete: {lg.problem}")
@@ -555,7 +706,11 @@ def compare(a: RunLog | str, b: RunLog | str, *, top: int = 12) -> str:
     for k in keys:
         va, vb = ma.get(k), mb.get(k)
         delta = ""
-        if isinstance(va, (int, float)) and isinstance(vb, (int, float)) and not isinstance(va, bool):
+        if (
+            isinstance(va, (int, float))
+            and isinstance(vb, (int, float))
+            and not isinstance(va, bool)
+        ):
             delta = f"{vb - va:+.4g}"
         lines.append(f"{k:{w}s}  {_fmt(va):>12s}  {_fmt(vb):>12s}  {delta:>12s}")
     diffs = signal_differences(a, b)
@@ -567,24 +722,33 @@ def compare(a: RunLog | str, b: RunLog | str, *, top: int = 12) -> str:
         if not shown:
             lines.append(f"all {len(diffs)} common signals are identical")
         else:
-            lines.append(f"largest signal differences ({len(shown)} of {len(diffs)} signals; relative to range):")
-            lines.append(f"{'signal':28s}  {'max |B - A|':>12s}  {'at t [s]':>9s}  {'A':>12s}  {'B':>12s}  {'rel':>7s}")
+            lines.append(
+                f"largest signal differences ({len(shown)} of {len(diffs)} signals; relative to range):"
+            )
+            lines.append(
+                f"{'signal':28s}  {'max |B - A|':>12s}  {'at t [s]':>9s}  {'A':>12s}  {'B':>12s}  {'rel':>7s}"
+            )
             for d in shown:
-                lines.append(f"{d.name:28s}  {d.max_abs:12.4g}  {d.t_s:9.4f}  {d.a:12.5g}  {d.b:12.5g}  "
-                             f"{d.relative:7.2%}")
+                lines.append(
+                    f"{d.name:28s}  {d.max_abs:12.4g}  {d.t_s:9.4f}  {d.a:12.5g}  {d.b:12.5g}  "
+                    f"{d.relative:7.2%}"
+                )
     return "\n".join(lines)
 
 
 def describe(log: RunLog) -> str:
     """What a log holds, for ``abs-mj info``."""
     info = log.run_info
-    lines = [f"{log.path}: {log.size_bytes} bytes, {'complete' if log.complete else 'INCOMPLETE: ' + str(log.problem)}",
-             f"  library   {log.header.library if log.header else '?'}",
-             f"  scenario  {info.get('scenario', '?')} (seed {info.get('seed', '?')}, controller "
-             f"{info.get('controller', '?')}, model {info.get('vehicle_model', '?')})",
-             "  versions  " + ", ".join(f"{k} {v}" for k, v in log.versions.items() if k not in ("platform",)),
-             f"  chunks    {log.chunks}",
-             "  attachments " + ", ".join(f"{k} ({len(v)} B)" for k, v in log.attachments.items())]
+    lines = [
+        f"{log.path}: {log.size_bytes} bytes, {'complete' if log.complete else 'INCOMPLETE: ' + str(log.problem)}",
+        f"  library   {log.header.library if log.header else '?'}",
+        f"  scenario  {info.get('scenario', '?')} (seed {info.get('seed', '?')}, controller "
+        f"{info.get('controller', '?')}, model {info.get('vehicle_model', '?')})",
+        "  versions  "
+        + ", ".join(f"{k} {v}" for k, v in log.versions.items() if k not in ("platform",)),
+        f"  chunks    {log.chunks}",
+        "  attachments " + ", ".join(f"{k} ({len(v)} B)" for k, v in log.attachments.items()),
+    ]
     rng = log.time_range_s()
     if rng:
         lines.append(f"  sim time  {rng[0]:.3f} .. {rng[1]:.3f} s")

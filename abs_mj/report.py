@@ -46,8 +46,10 @@ class Report:
 
 def _plt():
     import matplotlib
+
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
+
     return plt
 
 
@@ -63,8 +65,15 @@ def _mark(ax: Any, log: RunLog) -> None:
     for t, label in ((_onset(log), "brake onset"), (_stop(log), "standstill")):
         if t is not None:
             ax.axvline(t, color="0.5", lw=0.8, ls=":")
-            ax.annotate(label, (t, 1.0), xycoords=("data", "axes fraction"), xytext=(2, -10),
-                        textcoords="offset points", fontsize=7, color="0.4")
+            ax.annotate(
+                label,
+                (t, 1.0),
+                xycoords=("data", "axes fraction"),
+                xytext=(2, -10),
+                textcoords="offset points",
+                fontsize=7,
+                color="0.4",
+            )
 
 
 def _title(log: RunLog) -> str:
@@ -75,13 +84,21 @@ def _title(log: RunLog) -> str:
 def _parts(log: RunLog) -> Any | None:
     try:
         from abs_mj.sim import build_parts
+
         return build_parts(log.scenario())
     except Exception:  # a log from another version: plots without the tyre curves
         return None
 
 
-def write_report(log: RunLog, out_dir: str | Path, *, video: str = "auto", fps: int = 25,
-                 width: int = 640, height: int = 360) -> Report:
+def write_report(
+    log: RunLog,
+    out_dir: str | Path,
+    *,
+    video: str = "auto",
+    fps: int = 25,
+    width: int = 640,
+    height: int = 360,
+) -> Report:
     """Write the figures, ``summary.txt`` and (``video`` != "none") the chase-camera video."""
     if video not in ("auto", "mp4", "gif", "strip", "none"):
         raise ValueError(f"video must be auto, mp4, gif, strip or none, got {video!r}")
@@ -104,9 +121,13 @@ def write_report(log: RunLog, out_dir: str | Path, *, video: str = "auto", fps: 
     ax.plot(t, sig["speed_mps"] * KMH, color="k", lw=1.6, label="vehicle")
     circ = sig.get("circ_speed_mps", sig["omega_radps"] * sig["radius_m"])
     for j, w in enumerate(wheels):
-        ax.plot(t, circ[:, j] * KMH, lw=0.9, color=WHEEL_COLORS.get(w), label=f"wheel {w} (omega R)")
+        ax.plot(
+            t, circ[:, j] * KMH, lw=0.9, color=WHEEL_COLORS.get(w), label=f"wheel {w} (omega R)"
+        )
     _mark(ax, log)
-    ax.set(xlabel="time [s]", ylabel="speed [km/h]", title=f"Vehicle and wheel speeds: {_title(log)}")
+    ax.set(
+        xlabel="time [s]", ylabel="speed [km/h]", title=f"Vehicle and wheel speeds: {_title(log)}"
+    )
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
@@ -119,14 +140,27 @@ def write_report(log: RunLog, out_dir: str | Path, *, video: str = "auto", fps: 
     ax.axhline(lock_slip, color="k", ls="--", lw=0.8, label=f"lock threshold {lock_slip:g}")
     if parts is not None:
         from abs_mj import tyre
+
         for name, model in zip(parts.road.friction.surfaces, parts.surfaces):
             s_opt, _ = tyre.peak(model)
             ax.axhline(s_opt, ls=":", lw=0.8, color=_surface_color(name))
-            ax.annotate(f"peak slip {name.replace('_', ' ')} {s_opt:.2f}", (1.0, s_opt),
-                        xycoords=("axes fraction", "data"), xytext=(-3, -9 if s_opt > 0.9 else 2),
-                        textcoords="offset points", fontsize=7, color="0.3", ha="right")
+            ax.annotate(
+                f"peak slip {name.replace('_', ' ')} {s_opt:.2f}",
+                (1.0, s_opt),
+                xycoords=("axes fraction", "data"),
+                xytext=(-3, -9 if s_opt > 0.9 else 2),
+                textcoords="offset points",
+                fontsize=7,
+                color="0.3",
+                ha="right",
+            )
     _mark(ax, log)
-    ax.set(xlabel="time [s]", ylabel="longitudinal slip [-]", title=f"Wheel slip: {_title(log)}", ylim=(-0.05, 1.05))
+    ax.set(
+        xlabel="time [s]",
+        ylabel="longitudinal slip [-]",
+        title=f"Wheel slip: {_title(log)}",
+        ylim=(-0.05, 1.05),
+    )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     files.append(_save(fig, out / "slip.png", plt))
@@ -151,8 +185,15 @@ def write_report(log: RunLog, out_dir: str | Path, *, video: str = "auto", fps: 
     n = len(wheels)
     cols = 2 if n > 1 else 1
     rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(8 if n > 1 else 6, 3.4 * rows + 0.6), dpi=110, squeeze=False,
-                             sharex=True, sharey=True)
+    fig, axes = plt.subplots(
+        rows,
+        cols,
+        figsize=(8 if n > 1 else 6, 3.4 * rows + 0.6),
+        dpi=110,
+        squeeze=False,
+        sharex=True,
+        sharey=True,
+    )
     onset = _onset(log)
     sel = t >= (onset if onset is not None else t[0])
     moving = sig["speed_mps"] > 0.5  # slip is undefined near standstill
@@ -165,13 +206,32 @@ def write_report(log: RunLog, out_dir: str | Path, *, video: str = "auto", fps: 
             load = float(np.mean(sig["fz_n"][sel, j])) if sel.any() else 0.0
             for name, model in zip(parts.road.friction.surfaces, parts.surfaces):
                 mu0 = np.array([model.mu(s, 0.0, load) for s in s_grid])
-                ax.plot(s_grid, mu0, color=_surface_color(name), lw=1.6, label=f"{name.replace('_', ' ')}")
+                ax.plot(
+                    s_grid,
+                    mu0,
+                    color=_surface_color(name),
+                    lw=1.6,
+                    label=f"{name.replace('_', ' ')}",
+                )
                 mu_v = np.array([model.mu(s, v0, load) for s in s_grid])
                 if np.max(np.abs(mu_v - mu0)) > 1e-6:
-                    ax.plot(s_grid, mu_v, color=_surface_color(name), lw=1.0, ls="--",
-                            label=f"{name.replace('_', ' ')} at {v0 * KMH:.0f} km/h")
-        ax.plot(sig["slip_x"][sel, j], sig["mu_used"][sel, j], ".", ms=1.5, color=WHEEL_COLORS.get(w, "k"),
-                alpha=0.5, label=f"used, wheel {w}")
+                    ax.plot(
+                        s_grid,
+                        mu_v,
+                        color=_surface_color(name),
+                        lw=1.0,
+                        ls="--",
+                        label=f"{name.replace('_', ' ')} at {v0 * KMH:.0f} km/h",
+                    )
+        ax.plot(
+            sig["slip_x"][sel, j],
+            sig["mu_used"][sel, j],
+            ".",
+            ms=1.5,
+            color=WHEEL_COLORS.get(w, "k"),
+            alpha=0.5,
+            label=f"used, wheel {w}",
+        )
         ax.set_title(f"wheel {w}", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower right")
@@ -182,27 +242,42 @@ def write_report(log: RunLog, out_dir: str | Path, *, video: str = "auto", fps: 
         ax.set_xlabel("longitudinal slip [-]")
     for r in axes:
         r[0].set_ylabel("friction used, resultant [-]")
-    fig.suptitle(f"Friction used against the tyre curves: {_title(log)}\n(from brake onset while moving; "
-                 f"curves at the wheel's mean load)", fontsize=10)
+    fig.suptitle(
+        f"Friction used against the tyre curves: {_title(log)}\n(from brake onset while moving; "
+        f"curves at the wheel's mean load)",
+        fontsize=10,
+    )
     files.append(_save(fig, out / "friction.png", plt))
 
     # -- path and yaw (full car) ------------------------------------------------------------------------
     if n > 1:
-        fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(8, 8), dpi=110,
-                                         gridspec_kw={"height_ratios": [1.3, 1, 1]})
+        fig, (a1, a2, a3) = plt.subplots(
+            3, 1, figsize=(8, 8), dpi=110, gridspec_kw={"height_ratios": [1.3, 1, 1]}
+        )
         x, y = sig["x_m"], sig["y_m"]
         ylim = (min(-2.0, float(y.min()) - 0.5), max(2.0, float(y.max()) + 0.5))
         if parts is not None:
             pad = 5.0
             try:
-                zones = parts.road.friction.zones(x_min_m=float(x.min()) - pad, x_max_m=float(x.max()) + pad,
-                                                  y_min_m=ylim[0], y_max_m=ylim[1])
+                zones = parts.road.friction.zones(
+                    x_min_m=float(x.min()) - pad,
+                    x_max_m=float(x.max()) + pad,
+                    y_min_m=ylim[0],
+                    y_max_m=ylim[1],
+                )
                 names = parts.road.friction.surfaces
                 seen = set()
                 for x0, x1, y0, y1, idx in zones:
                     nm = names[idx]
-                    a1.fill_between([x0, x1], [y0, y0], [y1, y1], color=_surface_color(nm), alpha=0.25, lw=0,
-                                    label=None if nm in seen else nm.replace("_", " "))
+                    a1.fill_between(
+                        [x0, x1],
+                        [y0, y0],
+                        [y1, y1],
+                        color=_surface_color(nm),
+                        alpha=0.25,
+                        lw=0,
+                        label=None if nm in seen else nm.replace("_", " "),
+                    )
                     seen.add(nm)
             except Exception:
                 pass
@@ -234,6 +309,7 @@ def write_report(log: RunLog, out_dir: str | Path, *, video: str = "auto", fps: 
 
 def _surface_color(name: str) -> tuple[float, ...]:
     from abs_mj.scene import surface_rgba
+
     r, g, b, _ = surface_rgba(name)
     # ice and snow are near white: darken for a line on white paper
     k = 0.75 if r + g + b > 2.2 else 1.0
@@ -256,14 +332,16 @@ def _num(v: Any, fmt: str, unit: str = "") -> str:
 def summary_text(log: RunLog) -> str:
     info, ver = log.run_info, log.versions
     m = log.metrics or {}
-    lines = [f"Run report: {log.path}",
-             f"scenario           {info.get('scenario', '?')}  (seed {info.get('seed', '?')}, model "
-             f"{info.get('vehicle_model', '?')})",
-             f"controller         {info.get('controller', '?')}  params {info.get('controller_params', '{}')}",
-             f"software           abs-mj {ver.get('abs_mj', '?')}, mujoco {ver.get('mujoco', '?')}, numpy "
-             f"{ver.get('numpy', '?')}, python {ver.get('python', '?')}",
-             f"log                {'complete' if log.complete else 'INCOMPLETE: ' + str(log.problem)}; "
-             f"{log.n_messages} messages, {log.size_bytes / 1e6:.2f} MB"]
+    lines = [
+        f"Run report: {log.path}",
+        f"scenario           {info.get('scenario', '?')}  (seed {info.get('seed', '?')}, model "
+        f"{info.get('vehicle_model', '?')})",
+        f"controller         {info.get('controller', '?')}  params {info.get('controller_params', '{}')}",
+        f"software           abs-mj {ver.get('abs_mj', '?')}, mujoco {ver.get('mujoco', '?')}, numpy "
+        f"{ver.get('numpy', '?')}, python {ver.get('python', '?')}",
+        f"log                {'complete' if log.complete else 'INCOMPLETE: ' + str(log.problem)}; "
+        f"{log.n_messages} messages, {log.size_bytes / 1e6:.2f} MB",
+    ]
     if m:
         lines += [
             f"stopping distance  {_num(m.get('stopping_distance_m'), '.2f', ' m')} in "
@@ -272,8 +350,11 @@ def summary_text(log: RunLog) -> str:
             f"max yaw rate       {_num(m.get('max_abs_yaw_rate_dps'), '.2f', ' deg/s')}",
             f"max lateral offset {_num(m.get('max_lateral_offset_m'), '.3f', ' m')}",
             f"max heading dev.   {_num(m.get('max_heading_deviation_deg'), '.2f', ' deg')}",
-            "lock > 15 km/h     " + ", ".join(f"{k} {_num(v, '.2f', ' s')}"
-                                              for k, v in (m.get("lock_time_above_15kmh_s") or {}).items()),
+            "lock > 15 km/h     "
+            + ", ".join(
+                f"{k} {_num(v, '.2f', ' s')}"
+                for k, v in (m.get("lock_time_above_15kmh_s") or {}).items()
+            ),
             f"sim time           {_num(m.get('sim_time_s'), '.3f', ' s')}",
         ]
         err = (log.result or {}).get("error")
@@ -284,15 +365,19 @@ def summary_text(log: RunLog) -> str:
     lines.append("events:")
     for e in log.events:
         wheel = f" {e['wheel']}" if e.get("wheel") else ""
-        lines.append(f"  {e['t_s']:8.4f} s  {e['name']}{wheel}{': ' + e['detail'] if e.get('detail') else ''}")
+        lines.append(
+            f"  {e['t_s']:8.4f} s  {e['name']}{wheel}{': ' + e['detail'] if e.get('detail') else ''}"
+        )
     return "\n".join(lines)
 
 
 # -- video ---------------------------------------------------------------------------------------------------
 
+
 def _ffmpeg() -> str | None:
     try:
         import imageio_ffmpeg
+
         return imageio_ffmpeg.get_ffmpeg_exe()
     except Exception:
         return shutil.which("ffmpeg")
@@ -305,6 +390,7 @@ def _states(log: RunLog, fps: int) -> tuple[np.ndarray, np.ndarray, str | None]:
     if len(ts) < 2:
         from abs_mj.log import McapLogger, read_run
         from abs_mj.replay import build_simulation
+
         buf = io.BytesIO()
         with McapLogger(buf, qpos_period_s=1.0 / fps, tf_period_s=1.0) as lg:
             build_simulation(log.scenario(), observers=[lg]).run()
@@ -314,14 +400,26 @@ def _states(log: RunLog, fps: int) -> tuple[np.ndarray, np.ndarray, str | None]:
     return ts, q, note
 
 
-def render_video(log: RunLog, out_dir: Path, *, mode: str = "auto", fps: int = 25, width: int = 640,
-                 height: int = 360, strip_frames: int = 6) -> tuple[list[Path], list[str]]:
+def render_video(
+    log: RunLog,
+    out_dir: Path,
+    *,
+    mode: str = "auto",
+    fps: int = 25,
+    width: int = 640,
+    height: int = 360,
+    strip_frames: int = 6,
+) -> tuple[list[Path], list[str]]:
     """Render the chase camera over the run; returns (files written, notes)."""
     import mujoco
+
     from abs_mj import scene
     from abs_mj.sim import Simulation
+
     notes: list[str] = []
-    sim = Simulation(log.scenario())  # builds the model with the road drawn, as the run did (not run)
+    sim = Simulation(
+        log.scenario()
+    )  # builds the model with the road drawn, as the run did (not run)
     model = sim.model
     data = mujoco.MjData(model)
     ts, q, note = _states(log, fps)
@@ -330,7 +428,9 @@ def render_video(log: RunLog, out_dir: Path, *, mode: str = "auto", fps: int = 2
     if len(ts) == 0:
         return [], notes + ["no states to render"]
     if q.shape[1] != model.nq:
-        return [], notes + [f"the log's qpos has {q.shape[1]} entries, the model {model.nq}: cannot render"]
+        return [], notes + [
+            f"the log's qpos has {q.shape[1]} entries, the model {model.nq}: cannot render"
+        ]
     times = np.arange(ts[0], ts[-1] + 1e-9, 1.0 / fps)
     idx = np.clip(np.searchsorted(ts, times - 1e-9), 0, len(ts) - 1)
     # one renderer for all frames (scene.render_frame makes a context per call: fine for one frame)
@@ -362,7 +462,9 @@ def render_video(log: RunLog, out_dir: Path, *, mode: str = "auto", fps: int = 2
     pick = np.linspace(0, len(frames) - 1, min(strip_frames, len(frames))).round().astype(int)
     cols = 3 if len(pick) > 3 else len(pick)
     rows = math.ceil(len(pick) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.15 * rows + 0.4), dpi=110, squeeze=False)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(3.2 * cols, 2.15 * rows + 0.4), dpi=110, squeeze=False
+    )
     for a in axes.ravel():
         a.axis("off")
     for a, k in zip(axes.ravel(), pick):
@@ -375,16 +477,42 @@ def render_video(log: RunLog, out_dir: Path, *, mode: str = "auto", fps: int = 2
     exe = _ffmpeg() if mode in ("auto", "mp4") else None
     if exe is not None:
         path = out_dir / "chase.mp4"
-        cmd = [exe, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}",
-               "-r", str(fps), "-i", "-", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "26",
-               "-movflags", "+faststart", str(path)]
+        cmd = [
+            exe,
+            "-y",
+            "-loglevel",
+            "error",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgb24",
+            "-s",
+            f"{width}x{height}",
+            "-r",
+            str(fps),
+            "-i",
+            "-",
+            "-c:v",
+            "libx264",
+            "-pix_fmt",
+            "yuv420p",
+            "-crf",
+            "26",
+            "-movflags",
+            "+faststart",
+            str(path),
+        ]
         proc = subprocess.run(cmd, input=b"".join(f.tobytes() for f in frames), capture_output=True)
         if proc.returncode == 0:
             files.append(path)
             return files, notes
-        notes.append(f"ffmpeg failed ({proc.stderr.decode(errors='replace').strip()[:200]}); writing a GIF")
+        notes.append(
+            f"ffmpeg failed ({proc.stderr.decode(errors='replace').strip()[:200]}); writing a GIF"
+        )
     elif mode == "mp4":
-        notes.append("no mp4 encoder (pip install imageio-ffmpeg, or ffmpeg on PATH); writing a GIF")
+        notes.append(
+            "no mp4 encoder (pip install imageio-ffmpeg, or ffmpeg on PATH); writing a GIF"
+        )
     try:
         from PIL import Image
     except ImportError:
@@ -392,14 +520,19 @@ def render_video(log: RunLog, out_dir: Path, *, mode: str = "auto", fps: int = 2
         return files, notes
     path = out_dir / "chase.gif"
     step = max(1, round(fps / 12))  # a GIF at about 12 fps stays small
-    imgs = [Image.fromarray(f).convert("P", palette=Image.ADAPTIVE, colors=128) for f in frames[::step]]
-    imgs[0].save(path, save_all=True, append_images=imgs[1:], duration=int(1000 * step / fps), loop=0)
+    imgs = [
+        Image.fromarray(f).convert("P", palette=Image.ADAPTIVE, colors=128) for f in frames[::step]
+    ]
+    imgs[0].save(
+        path, save_all=True, append_images=imgs[1:], duration=int(1000 * step / fps), loop=0
+    )
     files.append(path)
     return files, notes
 
 
 def _pose(model: Any, data: Any, qpos: np.ndarray) -> None:
     import mujoco
+
     data.qpos[:] = qpos
     data.qvel[:] = 0.0
     mujoco.mj_forward(model, data)

@@ -80,11 +80,20 @@ class _FieldError(ParameterError):
 
 def _is_real(value: object) -> bool:
     # bool is an int subclass; True as a length is a typo, not a number.
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
 
 
-def _real(owner: object, name: str, *, finite: bool = True, lo: float | None = None,
-          lo_open: bool = False, hi: float | None = None) -> float:
+def _real(
+    owner: object,
+    name: str,
+    *,
+    finite: bool = True,
+    lo: float | None = None,
+    lo_open: bool = False,
+    hi: float | None = None,
+) -> float:
     """Check a numeric field of ``owner`` and store it back as a plain float (frozen-safe)."""
     cls = type(owner).__name__
     value = getattr(owner, name)
@@ -107,8 +116,12 @@ def _surface(owner: object, name: str) -> str:
     # The plant maps names to tyre models and owns the list of valid names; here only the shape of
     # a name is checked, so a typo surfaces when the plant looks it up.
     if not isinstance(value, str) or not value.strip() or value != value.strip():
-        raise _FieldError(cls, name, f"must be a surface name (non-empty string without surrounding "
-                                     f"spaces, e.g. 'dry_asphalt', 'ice'), got {value!r}")
+        raise _FieldError(
+            cls,
+            name,
+            f"must be a surface name (non-empty string without surrounding "
+            f"spaces, e.g. 'dry_asphalt', 'ice'), got {value!r}",
+        )
     return value
 
 
@@ -119,7 +132,12 @@ def _unique(names: Sequence[str]) -> tuple[str, ...]:
 
 
 def _check_area(x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float) -> None:
-    for nm, v in (("x_min_m", x_min_m), ("x_max_m", x_max_m), ("y_min_m", y_min_m), ("y_max_m", y_max_m)):
+    for nm, v in (
+        ("x_min_m", x_min_m),
+        ("x_max_m", x_max_m),
+        ("y_min_m", y_min_m),
+        ("y_max_m", y_max_m),
+    ):
         if not _is_real(v) or not math.isfinite(float(v)):
             raise ParameterError(f"{nm}: must be a finite number, got {v!r}")
     if not x_min_m < x_max_m:
@@ -142,16 +160,24 @@ class FrictionField(Protocol):
 
     def surface_index(self, *, x_m: float, y_m: float, t_s: float) -> int: ...
 
-    def zones(self, *, x_min_m: float, x_max_m: float, y_min_m: float,
-              y_max_m: float) -> list[tuple[float, float, float, float, int]]: ...
+    def zones(
+        self, *, x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float
+    ) -> list[tuple[float, float, float, float, int]]: ...
 
 
 _MAX_ZONE_CELLS = 1_000_000
 
 
-def _tile(*, x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float,
-          x_breaks: Sequence[float], y_breaks: Sequence[float],
-          index_at: Callable[[float, float], int]) -> list[tuple[float, float, float, float, int]]:
+def _tile(
+    *,
+    x_min_m: float,
+    x_max_m: float,
+    y_min_m: float,
+    y_max_m: float,
+    x_breaks: Sequence[float],
+    y_breaks: Sequence[float],
+    index_at: Callable[[float, float], int],
+) -> list[tuple[float, float, float, float, int]]:
     """Tile a rectangle given every line where the field may change.
 
     Between consecutive breaks the field is constant, so one evaluation at each cell centre is exact.
@@ -160,7 +186,9 @@ def _tile(*, x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float,
     xs = sorted({float(x_min_m), float(x_max_m), *(b for b in x_breaks if x_min_m < b < x_max_m)})
     ys = sorted({float(y_min_m), float(y_max_m), *(b for b in y_breaks if y_min_m < b < y_max_m)})
     if (len(xs) - 1) * (len(ys) - 1) > _MAX_ZONE_CELLS:
-        raise ParameterError(f"zones: the area holds more than {_MAX_ZONE_CELLS} cells; draw a smaller area")
+        raise ParameterError(
+            f"zones: the area holds more than {_MAX_ZONE_CELLS} cells; draw a smaller area"
+        )
     strips: list[tuple[float, float, list[tuple[float, float, int]]]] = []
     for y0, y1 in zip(ys[:-1], ys[1:]):
         yc = 0.5 * (y0 + y1)
@@ -194,18 +222,27 @@ class _FrictionBase:
     def _index(self, name: str) -> int:
         return self._surfaces.index(name)
 
-    def _breaks(self, x_min_m: float, x_max_m: float, y_min_m: float,
-                y_max_m: float) -> tuple[Sequence[float], Sequence[float]]:
+    def _breaks(
+        self, x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float
+    ) -> tuple[Sequence[float], Sequence[float]]:
         return (), ()
 
-    def zones(self, *, x_min_m: float, x_max_m: float, y_min_m: float,
-              y_max_m: float) -> list[tuple[float, float, float, float, int]]:
+    def zones(
+        self, *, x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float
+    ) -> list[tuple[float, float, float, float, int]]:
         """Rectangles ``(x0_m, x1_m, y0_m, y1_m, index)`` tiling the area at t = 0, no gaps or overlaps."""
         _check_area(x_min_m, x_max_m, y_min_m, y_max_m)
         xb, yb = self._breaks(x_min_m, x_max_m, y_min_m, y_max_m)
         index_at = lambda x, y: self.surface_index(x_m=x, y_m=y, t_s=0.0)  # noqa: E731
-        return _tile(x_min_m=x_min_m, x_max_m=x_max_m, y_min_m=y_min_m, y_max_m=y_max_m,
-                     x_breaks=xb, y_breaks=yb, index_at=index_at)
+        return _tile(
+            x_min_m=x_min_m,
+            x_max_m=x_max_m,
+            y_min_m=y_min_m,
+            y_max_m=y_max_m,
+            x_breaks=xb,
+            y_breaks=yb,
+            index_at=index_at,
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -311,21 +348,33 @@ class Patches(_FrictionBase):
     patches: tuple[Patch, ...] = ()
     _surfaces: tuple[str, ...] = field(init=False, repr=False, compare=False)
     # (x0, x1, y0, y1, index), last patch first, so the first hit is the winner.
-    _lookup: tuple[tuple[float, float, float, float, int], ...] = field(init=False, repr=False, compare=False)
+    _lookup: tuple[tuple[float, float, float, float, int], ...] = field(
+        init=False, repr=False, compare=False
+    )
     _i_base: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         _surface(self, "base")
         if isinstance(self.patches, (str, bytes)) or not isinstance(self.patches, Sequence):
-            raise _FieldError("Patches", "patches", f"must be a sequence of Patch, got {self.patches!r}")
+            raise _FieldError(
+                "Patches", "patches", f"must be a sequence of Patch, got {self.patches!r}"
+            )
         object.__setattr__(self, "patches", tuple(self.patches))
         for i, p in enumerate(self.patches):
             if not isinstance(p, Patch):
-                raise _FieldError("Patches", f"patches[{i}]", f"must be a Patch, got {type(p).__name__} {p!r}")
+                raise _FieldError(
+                    "Patches", f"patches[{i}]", f"must be a Patch, got {type(p).__name__} {p!r}"
+                )
         self._set_surfaces([self.base, *(p.surface for p in self.patches)])
         object.__setattr__(self, "_i_base", self._index(self.base))
-        object.__setattr__(self, "_lookup", tuple(
-            (p.x0_m, p.x1_m, p.y0_m, p.y1_m, self._index(p.surface)) for p in reversed(self.patches)))
+        object.__setattr__(
+            self,
+            "_lookup",
+            tuple(
+                (p.x0_m, p.x1_m, p.y0_m, p.y1_m, self._index(p.surface))
+                for p in reversed(self.patches)
+            ),
+        )
 
     def surface_index(self, *, x_m: float, y_m: float, t_s: float) -> int:
         for x0, x1, y0, y1, idx in self._lookup:
@@ -334,8 +383,10 @@ class Patches(_FrictionBase):
         return self._i_base
 
     def _breaks(self, x_min_m, x_max_m, y_min_m, y_max_m):
-        return ([v for p in self.patches for v in (p.x0_m, p.x1_m)],
-                [v for p in self.patches for v in (p.y0_m, p.y1_m)])
+        return (
+            [v for p in self.patches for v in (p.x0_m, p.x1_m)],
+            [v for p in self.patches for v in (p.y0_m, p.y1_m)],
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -377,11 +428,15 @@ class Checkerboard(_FrictionBase):
             k0 = math.ceil((lo - origin) / cell)
             k1 = math.floor((hi - origin) / cell)
             if k1 - k0 > _MAX_ZONE_CELLS:
-                raise ParameterError(f"zones: more than {_MAX_ZONE_CELLS} checkerboard cells; draw a smaller area")
+                raise ParameterError(
+                    f"zones: more than {_MAX_ZONE_CELLS} checkerboard cells; draw a smaller area"
+                )
             return [origin + k * cell for k in range(k0, k1 + 1)]
 
-        return (lines(x_min_m, x_max_m, self.x0_m, self.cell_x_m),
-                lines(y_min_m, y_max_m, self.y0_m, self.cell_y_m))
+        return (
+            lines(x_min_m, x_max_m, self.x0_m, self.cell_x_m),
+            lines(y_min_m, y_max_m, self.y0_m, self.cell_y_m),
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -419,14 +474,16 @@ class TimeSwitch(_FrictionBase):
 #: Reference spatial frequency of ISO 8608 [cycles/m].
 ISO8608_N0_CPM = 0.1
 #: Class -> geometric mean of Gd(n0) [m^3] (ISO 8608; class limits at the powers of 2 in between).
-ISO8608_CLASSES: dict[str, float] = {c: 16e-6 * 4.0 ** k for k, c in enumerate("ABCDEFGH")}
+ISO8608_CLASSES: dict[str, float] = {c: 16e-6 * 4.0**k for k, c in enumerate("ABCDEFGH")}
 
 
 def iso8608_gd0(road_class: str) -> float:
     """Geometric-mean Gd(n0) of an ISO 8608 class [m^3]: A 16e-6, B 64e-6, ... H 262144e-6."""
     if not isinstance(road_class, str) or road_class not in ISO8608_CLASSES:
-        raise ParameterError(f"road_class: must be one of {', '.join(map(repr, ISO8608_CLASSES))}, "
-                             f"got {road_class!r}")
+        raise ParameterError(
+            f"road_class: must be one of {', '.join(map(repr, ISO8608_CLASSES))}, "
+            f"got {road_class!r}"
+        )
     return ISO8608_CLASSES[road_class]
 
 
@@ -439,34 +496,60 @@ def iso8608_psd(n_cpm: np.ndarray | float, *, road_class: str) -> np.ndarray | f
 def iso8608_rms(*, road_class: str, n_min_cpm: float, n_max_cpm: float) -> float:
     """RMS height [m] of the class PSD over [n_min, n_max]: sqrt(Gd0 n0^2 (1/n_min - 1/n_max))."""
     if not (0.0 < n_min_cpm < n_max_cpm):
-        raise ParameterError(f"0 < n_min_cpm < n_max_cpm required, got {n_min_cpm!r}, {n_max_cpm!r}")
+        raise ParameterError(
+            f"0 < n_min_cpm < n_max_cpm required, got {n_min_cpm!r}, {n_max_cpm!r}"
+        )
     gd0 = iso8608_gd0(road_class)
-    return math.sqrt(gd0 * ISO8608_N0_CPM ** 2 * (1.0 / n_min_cpm - 1.0 / n_max_cpm))
+    return math.sqrt(gd0 * ISO8608_N0_CPM**2 * (1.0 / n_min_cpm - 1.0 / n_max_cpm))
 
 
-def _check_profile_args(owner: str, *, length_m: float, dx_m: float, n_min_cpm: float,
-                        n_max_cpm: float) -> None:
+def _check_profile_args(
+    owner: str, *, length_m: float, dx_m: float, n_min_cpm: float, n_max_cpm: float
+) -> None:
     # Shared by iso8608_profile and Iso8608 so both refuse the same inputs with the same words.
-    for nm, v in (("length_m", length_m), ("dx_m", dx_m), ("n_min_cpm", n_min_cpm), ("n_max_cpm", n_max_cpm)):
+    for nm, v in (
+        ("length_m", length_m),
+        ("dx_m", dx_m),
+        ("n_min_cpm", n_min_cpm),
+        ("n_max_cpm", n_max_cpm),
+    ):
         if not _is_real(v) or not math.isfinite(v) or v <= 0.0:
             raise _FieldError(owner, nm, f"must be a finite number > 0, got {v!r}")
     if not n_min_cpm < n_max_cpm:
-        raise _FieldError(owner, "n_max_cpm", f"must be > n_min_cpm = {n_min_cpm!r}, got {n_max_cpm!r}")
+        raise _FieldError(
+            owner, "n_max_cpm", f"must be > n_min_cpm = {n_min_cpm!r}, got {n_max_cpm!r}"
+        )
     # The profile is built on the harmonics k / length_m; it must hold the longest wavelength at least
     # once, or the bottom of the band has no harmonic to carry it.
     if length_m * n_min_cpm < 1.0:
-        raise _FieldError(owner, "length_m", f"must be >= 1 / n_min_cpm = {1.0 / n_min_cpm:g} m "
-                                             f"(one longest wavelength), got {length_m!r}")
+        raise _FieldError(
+            owner,
+            "length_m",
+            f"must be >= 1 / n_min_cpm = {1.0 / n_min_cpm:g} m "
+            f"(one longest wavelength), got {length_m!r}",
+        )
     # Four samples per shortest wavelength: keeps the band clear of the Nyquist bin and keeps linear
     # interpolation between samples from flattening the shortest waves too much.
     if dx_m > 0.25 / n_max_cpm:
-        raise _FieldError(owner, "dx_m", f"must be <= 1 / (4 n_max_cpm) = {0.25 / n_max_cpm:g} m, got {dx_m!r}")
+        raise _FieldError(
+            owner, "dx_m", f"must be <= 1 / (4 n_max_cpm) = {0.25 / n_max_cpm:g} m, got {dx_m!r}"
+        )
     if length_m / dx_m > 50_000_000:
-        raise _FieldError(owner, "length_m", f"length_m / dx_m must be <= 5e7 samples, got {length_m / dx_m:g}")
+        raise _FieldError(
+            owner, "length_m", f"length_m / dx_m must be <= 5e7 samples, got {length_m / dx_m:g}"
+        )
 
 
-def _iso8608_tracks(*, road_class: str, length_m: float, dx_m: float, seed: int, n_min_cpm: float,
-                    n_max_cpm: float, n_tracks: int) -> tuple[np.ndarray, np.ndarray]:
+def _iso8608_tracks(
+    *,
+    road_class: str,
+    length_m: float,
+    dx_m: float,
+    seed: int,
+    n_min_cpm: float,
+    n_max_cpm: float,
+    n_tracks: int,
+) -> tuple[np.ndarray, np.ndarray]:
     """Sum of sinusoids on the harmonics of the profile length, evaluated by one inverse real FFT.
 
     z(x_j) = sum_k A_k cos(2 pi n_k x_j - phi_k), n_k = k / L, with fixed amplitudes and phases
@@ -483,7 +566,7 @@ def _iso8608_tracks(*, road_class: str, length_m: float, dx_m: float, seed: int,
     k = np.arange(n // 2 + 1, dtype=float)
     lo = np.clip((k - 0.5) * dn, n_min_cpm, n_max_cpm)
     hi = np.clip((k + 0.5) * dn, n_min_cpm, n_max_cpm)
-    power = gd0 * ISO8608_N0_CPM ** 2 * (1.0 / lo - 1.0 / hi)  # integral of Gd over the bin [m^2]
+    power = gd0 * ISO8608_N0_CPM**2 * (1.0 / lo - 1.0 / hi)  # integral of Gd over the bin [m^2]
     amp = np.sqrt(2.0 * power)
     rng = np.random.Generator(np.random.PCG64(seed))
     phases = rng.uniform(0.0, 2.0 * math.pi, size=(n_tracks, k.size))
@@ -494,18 +577,33 @@ def _iso8608_tracks(*, road_class: str, length_m: float, dx_m: float, seed: int,
     return x, z
 
 
-def iso8608_profile(*, road_class: str, length_m: float = 300.0, dx_m: float = 0.05, seed: int,
-                    n_min_cpm: float = 0.011, n_max_cpm: float = 2.83) -> tuple[np.ndarray, np.ndarray]:
+def iso8608_profile(
+    *,
+    road_class: str,
+    length_m: float = 300.0,
+    dx_m: float = 0.05,
+    seed: int,
+    n_min_cpm: float = 0.011,
+    n_max_cpm: float = 2.83,
+) -> tuple[np.ndarray, np.ndarray]:
     """One random ISO 8608 track: ``(x_m, z_m)``, N = round(length_m / dx_m) samples from x = 0.
 
     Zero mean, periodic with period N dx_m (x_m stops one step short of it). Deterministic: the same
     arguments give identical arrays bit for bit. See :func:`_iso8608_tracks` for the method.
     """
-    _check_profile_args("iso8608_profile", length_m=length_m, dx_m=dx_m, n_min_cpm=n_min_cpm,
-                        n_max_cpm=n_max_cpm)
+    _check_profile_args(
+        "iso8608_profile", length_m=length_m, dx_m=dx_m, n_min_cpm=n_min_cpm, n_max_cpm=n_max_cpm
+    )
     _check_seed("iso8608_profile", seed)
-    x, z = _iso8608_tracks(road_class=road_class, length_m=float(length_m), dx_m=float(dx_m), seed=int(seed),
-                           n_min_cpm=float(n_min_cpm), n_max_cpm=float(n_max_cpm), n_tracks=1)
+    x, z = _iso8608_tracks(
+        road_class=road_class,
+        length_m=float(length_m),
+        dx_m=float(dx_m),
+        seed=int(seed),
+        n_min_cpm=float(n_min_cpm),
+        n_max_cpm=float(n_max_cpm),
+        n_tracks=1,
+    )
     return x, z[0]
 
 
@@ -514,7 +612,9 @@ def _check_seed(owner: str, seed: object) -> None:
         raise _FieldError(owner, "seed", f"must be an integer >= 0, got {seed!r}")
 
 
-def psd_welch(x_m: np.ndarray, z_m: np.ndarray, *, nperseg: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+def psd_welch(
+    x_m: np.ndarray, z_m: np.ndarray, *, nperseg: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """One-sided displacement PSD ``(n_cpm, gd_m3)`` of a uniformly sampled profile (Welch, Hann, 50 %).
 
     ``gd_m3`` is in m^2 / (cycles/m) = m^3, directly comparable with :func:`iso8608_psd`. The default
@@ -524,7 +624,9 @@ def psd_welch(x_m: np.ndarray, z_m: np.ndarray, *, nperseg: int | None = None) -
     x = np.asarray(x_m, dtype=float)
     z = np.asarray(z_m, dtype=float)
     if x.ndim != 1 or z.shape != x.shape or x.size < 16:
-        raise ParameterError(f"psd_welch: x_m and z_m must be 1-D of equal length >= 16, got {x.shape}, {z.shape}")
+        raise ParameterError(
+            f"psd_welch: x_m and z_m must be 1-D of equal length >= 16, got {x.shape}, {z.shape}"
+        )
     steps = np.diff(x)
     dx = float(steps.mean())
     if not dx > 0.0 or not np.allclose(steps, dx, rtol=1e-6, atol=0.0):
@@ -532,9 +634,18 @@ def psd_welch(x_m: np.ndarray, z_m: np.ndarray, *, nperseg: int | None = None) -
     if nperseg is None:
         nperseg = 2 ** int(math.floor(math.log2(max(x.size // 4, 8))))
     if not isinstance(nperseg, (int, np.integer)) or not 8 <= nperseg <= x.size:
-        raise ParameterError(f"psd_welch: nperseg must be an integer in [8, {x.size}], got {nperseg!r}")
-    n, gd = scipy.signal.welch(z, fs=1.0 / dx, window="hann", nperseg=int(nperseg), detrend="constant",
-                               scaling="density", return_onesided=True)
+        raise ParameterError(
+            f"psd_welch: nperseg must be an integer in [8, {x.size}], got {nperseg!r}"
+        )
+    n, gd = scipy.signal.welch(
+        z,
+        fs=1.0 / dx,
+        window="hann",
+        nperseg=int(nperseg),
+        detrend="constant",
+        scaling="density",
+        return_onesided=True,
+    )
     return n, gd
 
 
@@ -551,18 +662,22 @@ class HeightField(Protocol):
 
     def slope(self, *, x_m: float, y_m: float) -> tuple[float, float]: ...
 
-    def grid(self, *, x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float,
-             nx: int, ny: int) -> np.ndarray: ...
+    def grid(
+        self, *, x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float, nx: int, ny: int
+    ) -> np.ndarray: ...
 
 
 class _HeightBase:
     """Shared ``grid`` for the height dataclasses, through a vectorised ``_height_array``."""
 
-    def _height_array(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+    def _height_array(
+        self, x: np.ndarray, y: np.ndarray
+    ) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def grid(self, *, x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float,
-             nx: int, ny: int) -> np.ndarray:
+    def grid(
+        self, *, x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float, nx: int, ny: int
+    ) -> np.ndarray:
         """Heights [m], shape (ny, nx): row j at y = y_min + j dy, column i at x = x_min + i dx.
 
         Both ends are included (linspace), as in a MuJoCo heightfield whose first row is at -y; the
@@ -575,7 +690,9 @@ class _HeightBase:
         xs = np.linspace(float(x_min_m), float(x_max_m), int(nx))
         ys = np.linspace(float(y_min_m), float(y_max_m), int(ny))
         xg, yg = np.meshgrid(xs, ys)
-        return np.ascontiguousarray(np.broadcast_to(self._height_array(xg, yg), xg.shape), dtype=float)
+        return np.ascontiguousarray(
+            np.broadcast_to(self._height_array(xg, yg), xg.shape), dtype=float
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -630,19 +747,34 @@ class Iso8608(_HeightBase):
 
     def __post_init__(self) -> None:
         if not isinstance(self.road_class, str) or self.road_class not in ISO8608_CLASSES:
-            raise _FieldError("Iso8608", "road_class",
-                              f"must be one of {', '.join(map(repr, ISO8608_CLASSES))}, got {self.road_class!r}")
+            raise _FieldError(
+                "Iso8608",
+                "road_class",
+                f"must be one of {', '.join(map(repr, ISO8608_CLASSES))}, got {self.road_class!r}",
+            )
         _check_seed("Iso8608", self.seed)
         object.__setattr__(self, "seed", int(self.seed))
-        _check_profile_args("Iso8608", length_m=self.length_m, dx_m=self.dx_m, n_min_cpm=self.n_min_cpm,
-                            n_max_cpm=self.n_max_cpm)
+        _check_profile_args(
+            "Iso8608",
+            length_m=self.length_m,
+            dx_m=self.dx_m,
+            n_min_cpm=self.n_min_cpm,
+            n_max_cpm=self.n_max_cpm,
+        )
         for nm in ("length_m", "dx_m", "n_min_cpm", "n_max_cpm"):
             _real(self, nm)
         _real(self, "track_width_m", lo=0.0, lo_open=True)
         _real(self, "start_x_m")
         _real(self, "ramp_m", lo=0.0)
-        _, z = _iso8608_tracks(road_class=self.road_class, length_m=self.length_m, dx_m=self.dx_m,
-                               seed=self.seed, n_min_cpm=self.n_min_cpm, n_max_cpm=self.n_max_cpm, n_tracks=2)
+        _, z = _iso8608_tracks(
+            road_class=self.road_class,
+            length_m=self.length_m,
+            dx_m=self.dx_m,
+            seed=self.seed,
+            n_min_cpm=self.n_min_cpm,
+            n_max_cpm=self.n_max_cpm,
+            n_tracks=2,
+        )
         z.setflags(write=False)
         n = z.shape[1]
         object.__setattr__(self, "_n", n)
@@ -735,7 +867,9 @@ class _CosineBase(_HeightBase):
 
     def _eval(self, x_m: float, y_m: float) -> tuple[float, float]:
         d = x_m - self.x_m
-        if not (-0.5 * self.length_m < d < 0.5 * self.length_m and self.y_min_m <= y_m < self.y_max_m):
+        if not (
+            -0.5 * self.length_m < d < 0.5 * self.length_m and self.y_min_m <= y_m < self.y_max_m
+        ):
             return 0.0, 0.0
         k = 2.0 * math.pi / self.length_m
         h = 0.5 * self._signed()
@@ -761,8 +895,11 @@ class _CosineBase(_HeightBase):
         _real(self, "y_min_m", finite=False)
         _real(self, "y_max_m", finite=False)
         if not self.y_min_m < self.y_max_m:
-            raise _FieldError(type(self).__name__, "y_max_m",
-                              f"must be > y_min_m = {self.y_min_m!r}, got {self.y_max_m!r}")
+            raise _FieldError(
+                type(self).__name__,
+                "y_max_m",
+                f"must be > y_min_m = {self.y_min_m!r}, got {self.y_max_m!r}",
+            )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -830,7 +967,9 @@ class Sinusoid(_HeightBase):
     def height_m(self, *, x_m: float, y_m: float) -> float:
         if x_m < self.start_x_m:
             return 0.0
-        return self.amplitude_m * math.sin(2.0 * math.pi * (x_m - self.start_x_m) / self.wavelength_m + self.phase_rad)
+        return self.amplitude_m * math.sin(
+            2.0 * math.pi * (x_m - self.start_x_m) / self.wavelength_m + self.phase_rad
+        )
 
     def slope(self, *, x_m: float, y_m: float) -> tuple[float, float]:
         if x_m < self.start_x_m:
@@ -841,7 +980,11 @@ class Sinusoid(_HeightBase):
     def _height_array(self, x, y):
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         k = 2.0 * math.pi / self.wavelength_m
-        return np.where(x >= self.start_x_m, self.amplitude_m * np.sin(k * (x - self.start_x_m) + self.phase_rad), 0.0)
+        return np.where(
+            x >= self.start_x_m,
+            self.amplitude_m * np.sin(k * (x - self.start_x_m) + self.phase_rad),
+            0.0,
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -852,12 +995,17 @@ class Composite(_HeightBase):
 
     def __post_init__(self) -> None:
         if isinstance(self.parts, (str, bytes)) or not isinstance(self.parts, Sequence):
-            raise _FieldError("Composite", "parts", f"must be a sequence of height fields, got {self.parts!r}")
+            raise _FieldError(
+                "Composite", "parts", f"must be a sequence of height fields, got {self.parts!r}"
+            )
         object.__setattr__(self, "parts", tuple(self.parts))
         for i, p in enumerate(self.parts):
             if not isinstance(p, HeightField):
-                raise _FieldError("Composite", f"parts[{i}]",
-                                  f"must be a height field (Flat, Iso8608, Bump, ...), got {type(p).__name__}")
+                raise _FieldError(
+                    "Composite",
+                    f"parts[{i}]",
+                    f"must be a height field (Flat, Iso8608, Bump, ...), got {type(p).__name__}",
+                )
 
     def height_m(self, *, x_m: float, y_m: float) -> float:
         z = 0.0
@@ -879,7 +1027,9 @@ class Composite(_HeightBase):
             if isinstance(p, _HeightBase):
                 out = out + p._height_array(x, y)
             else:  # a foreign HeightField: fall back to its scalar method
-                out = out + np.vectorize(lambda a, b, p=p: p.height_m(x_m=float(a), y_m=float(b)))(x, y)
+                out = out + np.vectorize(lambda a, b, p=p: p.height_m(x_m=float(a), y_m=float(b)))(
+                    x, y
+                )
         return out
 
 
@@ -897,11 +1047,18 @@ class Road:
 
     def __post_init__(self) -> None:
         if not isinstance(self.friction, FrictionField):
-            raise _FieldError("Road", "friction", f"must be a friction field (Uniform, SplitMu, ...), "
-                                                  f"got {type(self.friction).__name__}")
+            raise _FieldError(
+                "Road",
+                "friction",
+                f"must be a friction field (Uniform, SplitMu, ...), "
+                f"got {type(self.friction).__name__}",
+            )
         if not isinstance(self.height, HeightField):
-            raise _FieldError("Road", "height", f"must be a height field (Flat, Iso8608, ...), "
-                                                f"got {type(self.height).__name__}")
+            raise _FieldError(
+                "Road",
+                "height",
+                f"must be a height field (Flat, Iso8608, ...), got {type(self.height).__name__}",
+            )
 
 
 # Key kinds, checked before construction so messages say "expected a number" rather than a
@@ -918,31 +1075,93 @@ _KIND_TEXT = {
 _FRICTION_TYPES: dict[str, tuple[type, dict[str, str], frozenset[str]]] = {
     # type: (class, {key: kind}, required keys)
     "uniform": (Uniform, {"surface": _SURFACE}, frozenset({"surface"})),
-    "split_mu": (SplitMu, {"left": _SURFACE, "right": _SURFACE, "y_split_m": _FLOAT}, frozenset({"left", "right"})),
-    "mu_jump": (MuJump, {"before": _SURFACE, "after": _SURFACE, "x_jump_m": _FLOAT},
-                frozenset({"before", "after", "x_jump_m"})),
+    "split_mu": (
+        SplitMu,
+        {"left": _SURFACE, "right": _SURFACE, "y_split_m": _FLOAT},
+        frozenset({"left", "right"}),
+    ),
+    "mu_jump": (
+        MuJump,
+        {"before": _SURFACE, "after": _SURFACE, "x_jump_m": _FLOAT},
+        frozenset({"before", "after", "x_jump_m"}),
+    ),
     "patches": (Patches, {"base": _SURFACE, "patches": "patches"}, frozenset({"base"})),
-    "checkerboard": (Checkerboard, {"a": _SURFACE, "b": _SURFACE, "cell_x_m": _FLOAT, "cell_y_m": _FLOAT,
-                                    "x0_m": _FLOAT, "y0_m": _FLOAT}, frozenset({"a", "b", "cell_x_m", "cell_y_m"})),
-    "time_switch": (TimeSwitch, {"before": _SURFACE, "after": _SURFACE, "t_switch_s": _FLOAT},
-                    frozenset({"before", "after", "t_switch_s"})),
+    "checkerboard": (
+        Checkerboard,
+        {
+            "a": _SURFACE,
+            "b": _SURFACE,
+            "cell_x_m": _FLOAT,
+            "cell_y_m": _FLOAT,
+            "x0_m": _FLOAT,
+            "y0_m": _FLOAT,
+        },
+        frozenset({"a", "b", "cell_x_m", "cell_y_m"}),
+    ),
+    "time_switch": (
+        TimeSwitch,
+        {"before": _SURFACE, "after": _SURFACE, "t_switch_s": _FLOAT},
+        frozenset({"before", "after", "t_switch_s"}),
+    ),
 }
-_PATCH_KEYS = ({"x0_m": _FLOAT_INF, "x1_m": _FLOAT_INF, "y0_m": _FLOAT_INF, "y1_m": _FLOAT_INF,
-                "surface": _SURFACE}, frozenset({"x0_m", "x1_m", "surface"}))
+_PATCH_KEYS = (
+    {
+        "x0_m": _FLOAT_INF,
+        "x1_m": _FLOAT_INF,
+        "y0_m": _FLOAT_INF,
+        "y1_m": _FLOAT_INF,
+        "surface": _SURFACE,
+    },
+    frozenset({"x0_m", "x1_m", "surface"}),
+)
 
 _HEIGHT_TYPES: dict[str, tuple[type, dict[str, str], frozenset[str]]] = {
     "flat": (Flat, {}, frozenset()),
-    "iso8608": (Iso8608, {"road_class": _CLASS, "seed": _INT, "length_m": _FLOAT, "track_width_m": _FLOAT,
-                          "dx_m": _FLOAT, "n_min_cpm": _FLOAT, "n_max_cpm": _FLOAT, "start_x_m": _FLOAT,
-                          "ramp_m": _FLOAT}, frozenset({"road_class", "seed"})),
-    "bump": (Bump, {"x_m": _FLOAT, "rise_m": _FLOAT, "length_m": _FLOAT, "y_min_m": _FLOAT_INF,
-                    "y_max_m": _FLOAT_INF}, frozenset({"x_m", "rise_m", "length_m"})),
-    "pothole": (Pothole, {"x_m": _FLOAT, "depth_m": _FLOAT, "length_m": _FLOAT, "y_min_m": _FLOAT_INF,
-                          "y_max_m": _FLOAT_INF}, frozenset({"x_m", "depth_m", "length_m"})),
-    "sinusoid": (Sinusoid, {"amplitude_m": _FLOAT, "wavelength_m": _FLOAT, "phase_rad": _FLOAT,
-                            "start_x_m": _FLOAT}, frozenset({"amplitude_m", "wavelength_m"})),
+    "iso8608": (
+        Iso8608,
+        {
+            "road_class": _CLASS,
+            "seed": _INT,
+            "length_m": _FLOAT,
+            "track_width_m": _FLOAT,
+            "dx_m": _FLOAT,
+            "n_min_cpm": _FLOAT,
+            "n_max_cpm": _FLOAT,
+            "start_x_m": _FLOAT,
+            "ramp_m": _FLOAT,
+        },
+        frozenset({"road_class", "seed"}),
+    ),
+    "bump": (
+        Bump,
+        {
+            "x_m": _FLOAT,
+            "rise_m": _FLOAT,
+            "length_m": _FLOAT,
+            "y_min_m": _FLOAT_INF,
+            "y_max_m": _FLOAT_INF,
+        },
+        frozenset({"x_m", "rise_m", "length_m"}),
+    ),
+    "pothole": (
+        Pothole,
+        {
+            "x_m": _FLOAT,
+            "depth_m": _FLOAT,
+            "length_m": _FLOAT,
+            "y_min_m": _FLOAT_INF,
+            "y_max_m": _FLOAT_INF,
+        },
+        frozenset({"x_m", "depth_m", "length_m"}),
+    ),
+    "sinusoid": (
+        Sinusoid,
+        {"amplitude_m": _FLOAT, "wavelength_m": _FLOAT, "phase_rad": _FLOAT, "start_x_m": _FLOAT},
+        frozenset({"amplitude_m", "wavelength_m"}),
+    ),
     "composite": (Composite, {"parts": "parts"}, frozenset({"parts"})),
 }
+
 
 def _loc(where: str, key: str) -> str:
     return f"{where}.{key}" if where else key
@@ -954,20 +1173,27 @@ def _quote_all(names) -> str:
 
 def _check_mapping(spec: object, where: str, what: str) -> Mapping:
     if not isinstance(spec, Mapping):
-        raise ParameterError(f"{where or what}: expected a table (mapping), got {type(spec).__name__} {spec!r}")
+        raise ParameterError(
+            f"{where or what}: expected a table (mapping), got {type(spec).__name__} {spec!r}"
+        )
     return spec
 
 
-def _check_keys(spec: Mapping, where: str, allowed: Mapping[str, str], required: frozenset[str],
-                context: str) -> None:
+def _check_keys(
+    spec: Mapping, where: str, allowed: Mapping[str, str], required: frozenset[str], context: str
+) -> None:
     for key in spec:
         if key not in allowed:
-            raise ParameterError(f"{_loc(where, str(key))}: unknown key {key!r}{context}; "
-                                 f"allowed keys: {_quote_all(allowed)}")
+            raise ParameterError(
+                f"{_loc(where, str(key))}: unknown key {key!r}{context}; "
+                f"allowed keys: {_quote_all(allowed)}"
+            )
     missing = sorted(required - set(spec))
     if missing:
-        raise ParameterError(f"{where or 'spec'}: missing key {missing[0]!r}{context}; "
-                             f"required: {_quote_all(required)}; optional: {_quote_all(set(allowed) - required)}")
+        raise ParameterError(
+            f"{where or 'spec'}: missing key {missing[0]!r}{context}; "
+            f"required: {_quote_all(required)}; optional: {_quote_all(set(allowed) - required)}"
+        )
 
 
 def _check_value(value: object, kind: str, loc: str) -> Any:
@@ -979,7 +1205,9 @@ def _check_value(value: object, kind: str, loc: str) -> Any:
         _INT: lambda v: isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)),
     }[kind](value)
     if not ok:
-        raise ParameterError(f"{loc}: expected {_KIND_TEXT[kind]}, got {type(value).__name__} {value!r}")
+        raise ParameterError(
+            f"{loc}: expected {_KIND_TEXT[kind]}, got {type(value).__name__} {value!r}"
+        )
     return value
 
 
@@ -992,10 +1220,14 @@ def _build(cls: type, kwargs: dict[str, Any], where: str) -> Any:
 
 def _get_type(spec: Mapping, where: str, types: Mapping[str, Any]) -> str:
     if "type" not in spec:
-        raise ParameterError(f"{_loc(where, 'type')}: missing key 'type'; allowed values: {_quote_all(types)}")
+        raise ParameterError(
+            f"{_loc(where, 'type')}: missing key 'type'; allowed values: {_quote_all(types)}"
+        )
     t = spec["type"]
     if not isinstance(t, str) or t not in types:
-        raise ParameterError(f"{_loc(where, 'type')}: unknown type {t!r}; allowed values: {_quote_all(types)}")
+        raise ParameterError(
+            f"{_loc(where, 'type')}: unknown type {t!r}; allowed values: {_quote_all(types)}"
+        )
     return t
 
 
@@ -1018,8 +1250,10 @@ def make_friction(spec: Mapping[str, Any], *, where: str = "") -> FrictionField:
         loc = _loc(where, key)
         if kinds[key] == "patches":
             if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Sequence):
-                raise ParameterError(f"{loc}: expected a list of tables {{x0_m, x1_m, y0_m?, y1_m?, surface}}, "
-                                     f"got {type(value).__name__} {value!r}")
+                raise ParameterError(
+                    f"{loc}: expected a list of tables {{x0_m, x1_m, y0_m?, y1_m?, surface}}, "
+                    f"got {type(value).__name__} {value!r}"
+                )
             patches = []
             for i, p in enumerate(value):
                 ploc = f"{loc}[{i}]"
@@ -1050,7 +1284,9 @@ def make_height(spec: Mapping[str, Any], *, where: str = "") -> HeightField:
         loc = _loc(where, key)
         if kinds[key] == "parts":
             if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Sequence):
-                raise ParameterError(f"{loc}: expected a list of height tables, got {type(value).__name__} {value!r}")
+                raise ParameterError(
+                    f"{loc}: expected a list of height tables, got {type(value).__name__} {value!r}"
+                )
             kwargs[key] = tuple(make_height(p, where=f"{loc}[{i}]") for i, p in enumerate(value))
         else:
             kwargs[key] = _check_value(value, kinds[key], loc)
@@ -1062,5 +1298,7 @@ def make_road(spec: Mapping[str, Any], *, where: str = "") -> Road:
     spec = _check_mapping(spec, where, "road")
     _check_keys(spec, where, {"friction": "", "height": ""}, frozenset({"friction"}), "")
     friction = make_friction(spec["friction"], where=_loc(where, "friction"))
-    height = make_height(spec["height"], where=_loc(where, "height")) if "height" in spec else Flat()
+    height = (
+        make_height(spec["height"], where=_loc(where, "height")) if "height" in spec else Flat()
+    )
     return Road(friction=friction, height=height)

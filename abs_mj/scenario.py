@@ -24,70 +24,156 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
     "vehicle": {
         "model": (str, "car", ("car", "quarter_rigid", "quarter_mauer"), "built-in MuJoCo model"),
         "initial_speed_kmh": (_NUM, 100.0, (0.0, 250.0), "speed at the start of the run [km/h]"),
-        "load_transfer_h_over_l": (_NUM, 0.0, (0.0, 1.0),
-                                   "Mauer's quarter-car load transfer F_B h/L (quarter_mauer only)"),
+        "load_transfer_h_over_l": (
+            _NUM,
+            0.0,
+            (0.0, 1.0),
+            "Mauer's quarter-car load transfer F_B h/L (quarter_mauer only)",
+        ),
         "steering_ratio": (_NUM, 16.0, (5.0, 30.0), "steering-wheel to road-wheel angle ratio [-]"),
-        "quarter_mass_kg": (_NUM, 0.0, (0.0, 2000.0),
-                            "quarter_rigid only: moving mass m [kg] (0 = the model's 400 kg)"),
-        "wheel_inertia_kgm2": (_NUM, 0.0, (0.0, 10.0),
-                               "quarter_rigid only: wheel spin inertia J [kg m^2] (0 = the model's 1.0)"),
+        "quarter_mass_kg": (
+            _NUM,
+            0.0,
+            (0.0, 2000.0),
+            "quarter_rigid only: moving mass m [kg] (0 = the model's 400 kg)",
+        ),
+        "wheel_inertia_kgm2": (
+            _NUM,
+            0.0,
+            (0.0, 10.0),
+            "quarter_rigid only: wheel spin inertia J [kg m^2] (0 = the model's 1.0)",
+        ),
     },
     "driver": {
         "brake_onset_s": (_NUM, 0.2, (0.0, 10.0), "time the pedal is pressed [s]"),
-        "pedal": (_NUM, 1.0, (0.0, 1.0), "pedal demand after onset, fraction of full master pressure"),
-        "steering": (str, "fixed", ("fixed", "lane_keep"),
-                     "fixed steering wheel (ISO 14512 open loop) or a lane-keeping driver"),
-        "steering_wheel_angle_deg": (_NUM, 0.0, (-720.0, 720.0),
-                                     "fixed steering-wheel angle, open loop (ISO 14512) [deg]"),
-        "preview_time_s": (_NUM, 0.8, (0.1, 3.0), "lane_keep: look-ahead time of the aim point [s]"),
+        "pedal": (
+            _NUM,
+            1.0,
+            (0.0, 1.0),
+            "pedal demand after onset, fraction of full master pressure",
+        ),
+        "steering": (
+            str,
+            "fixed",
+            ("fixed", "lane_keep"),
+            "fixed steering wheel (ISO 14512 open loop) or a lane-keeping driver",
+        ),
+        "steering_wheel_angle_deg": (
+            _NUM,
+            0.0,
+            (-720.0, 720.0),
+            "fixed steering-wheel angle, open loop (ISO 14512) [deg]",
+        ),
+        "preview_time_s": (
+            _NUM,
+            0.8,
+            (0.1, 3.0),
+            "lane_keep: look-ahead time of the aim point [s]",
+        ),
         "lag_s": (_NUM, 0.15, (0.01, 1.0), "lane_keep: neuromuscular lag [s]"),
-        "max_rate_dps": (_NUM, 720.0, (10.0, 2000.0), "lane_keep: fastest steering-wheel rate [deg/s]"),
+        "max_rate_dps": (
+            _NUM,
+            720.0,
+            (10.0, 2000.0),
+            "lane_keep: fastest steering-wheel rate [deg/s]",
+        ),
     },
     "controller": {
         "name": (str, "none", None, "registered controller (abs-mj list)"),
-        "params": (dict, {}, None, "parameters of the controller's dataclass (over the preset's values)"),
-        "coordinator": (dict, {}, None, "vehicle-level coordinator of the controller's family: rear "
-                                        "select-low and yaw-moment build-up delay (CoordinatorParams)"),
-        "preset": (str, "auto", ("auto", "paper", "full_car"),
-                   "parameter set under params: the paper's values, or the family's full-car set "
-                   "(hydraulic brakes, estimated reference speed; the paper's values where it has none); "
-                   "auto: full_car on the full car, paper on the quarter cars"),
-        "reference": (str, "auto", ("auto", "estimator", "true"),
-                      "vehicle reference speed the controllers get: estimated from the wheel speeds and "
-                      "the accelerometer, or the true speed (auto: estimator on the full car, true speed "
-                      "on the quarter cars, as the papers assume)"),
+        "params": (
+            dict,
+            {},
+            None,
+            "parameters of the controller's dataclass (over the preset's values)",
+        ),
+        "coordinator": (
+            dict,
+            {},
+            None,
+            "vehicle-level coordinator of the controller's family: rear "
+            "select-low and yaw-moment build-up delay (CoordinatorParams)",
+        ),
+        "preset": (
+            str,
+            "auto",
+            ("auto", "paper", "full_car"),
+            "parameter set under params: the paper's values, or the family's full-car set "
+            "(hydraulic brakes, estimated reference speed; the paper's values where it has none); "
+            "auto: full_car on the full car, paper on the quarter cars",
+        ),
+        "reference": (
+            str,
+            "auto",
+            ("auto", "estimator", "true"),
+            "vehicle reference speed the controllers get: estimated from the wheel speeds and "
+            "the accelerometer, or the true speed (auto: estimator on the full car, true speed "
+            "on the quarter cars, as the papers assume)",
+        ),
     },
     "tyre": {},  # TyreParams fields, checked against the dataclass
     "aero": {},  # AeroParams fields
     "sim": {
         "physics_dt_s": (_NUM, 0.0005, (1e-5, 0.002), "physics step [s]"),
         "log_period_s": (_NUM, 0.002, (1e-4, 0.1), "signal recording period [s]"),
-        "energy_accounting": (bool, False, None, "integrate MuJoCo's damper, brake and constraint work "
-                                                 "every step for the energy balance (costs ~5 us/step)"),
+        "energy_accounting": (
+            bool,
+            False,
+            None,
+            "integrate MuJoCo's damper, brake and constraint work "
+            "every step for the energy balance (costs ~5 us/step)",
+        ),
         "max_time_s": (_NUM, 20.0, (0.1, 600.0), "stop the run after this sim time [s]"),
-        "stop_speed_mps": (_NUM, 0.05, (0.001, 1.0), "vehicle counted at rest below this speed [m/s]"),
+        "stop_speed_mps": (
+            _NUM,
+            0.05,
+            (0.001, 1.0),
+            "vehicle counted at rest below this speed [m/s]",
+        ),
         "hold_after_stop_s": (_NUM, 0.5, (0.0, 10.0), "keep simulating after standstill [s]"),
         "settle_s": (_NUM, 2.5, (0.0, 20.0), "static settling before the run [s]"),
         "seed": (int, 0, (0, 2**63 - 1), "random seed (road roughness, noise)"),
         "friction_speed_term": (bool, True, None, "apply the surfaces' speed term C4"),
-        "native": (bool, True, None, "tyre/road forces in C (falls back to Python, with a warning, "
-                                     "when the native library is missing)"),
+        "native": (
+            bool,
+            True,
+            None,
+            "tyre/road forces in C (falls back to Python, with a warning, "
+            "when the native library is missing)",
+        ),
         "friction_load_term": (bool, True, None, "apply the surfaces' load term C5"),
     },
     "metrics": {
         "lock_slip": (_NUM, 0.95, (0.5, 1.0), "slip above which a wheel counts as locked [-]"),
-        "lock_min_speed_kmh": (_NUM, 15.0, (0.0, 100.0), "lock counted only above this speed [km/h]"),
+        "lock_min_speed_kmh": (
+            _NUM,
+            15.0,
+            (0.0, 100.0),
+            "lock counted only above this speed [km/h]",
+        ),
     },
 }
 TOP_LEVEL = {"name": str, "description": str, "follows": str, "tags": list}
-SECTIONS = ("vehicle", "road", "surfaces", "tyre", "aero", "brakes", "driver", "controller", "sim", "metrics",
-            "can")
+SECTIONS = (
+    "vehicle",
+    "road",
+    "surfaces",
+    "tyre",
+    "aero",
+    "brakes",
+    "driver",
+    "controller",
+    "sim",
+    "metrics",
+    "can",
+)
 
 
 def _type_name(t: Any) -> str:
     if t is _NUM:
         return "number"
-    return {str: "string", int: "integer", bool: "boolean", dict: "table", list: "array"}.get(t, str(t))
+    return {str: "string", int: "integer", bool: "boolean", dict: "table", list: "array"}.get(
+        t, str(t)
+    )
 
 
 def _check_value(where: str, key: str, value: Any, spec: tuple[Any, Any, Any, str]) -> Any:
@@ -97,7 +183,9 @@ def _check_value(where: str, key: str, value: Any, spec: tuple[Any, Any, Any, st
         raise ScenarioError(f"{where}.{key}: expected a {_type_name(typ)}, got {value!r}")
     if isinstance(allowed, tuple) and allowed and isinstance(allowed[0], str):
         if value not in allowed:
-            raise ScenarioError(f"{where}.{key}: {value!r} is not allowed; allowed: {list(allowed)}")
+            raise ScenarioError(
+                f"{where}.{key}: {value!r} is not allowed; allowed: {list(allowed)}"
+            )
     elif isinstance(allowed, tuple):
         lo, hi = allowed
         if not (math.isfinite(value) and lo <= value <= hi):
@@ -120,16 +208,20 @@ class Scenario:
         return self.config.get(name, {})
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any], *, source: str = "<mapping>") -> "Scenario":
+    def from_mapping(cls, data: Mapping[str, Any], *, source: str = "<mapping>") -> Scenario:
         if not isinstance(data, Mapping):
             raise ScenarioError(f"{source}: a scenario must be a table of sections")
         for key in data:
             if key not in TOP_LEVEL and key not in SECTIONS:
-                raise ScenarioError(f"{source}: unknown field {key!r}; allowed: "
-                                    f"{sorted(TOP_LEVEL) + list(SECTIONS)}")
+                raise ScenarioError(
+                    f"{source}: unknown field {key!r}; allowed: "
+                    f"{sorted(TOP_LEVEL) + list(SECTIONS)}"
+                )
         for key, typ in TOP_LEVEL.items():
             if key in data and not isinstance(data[key], typ):
-                raise ScenarioError(f"{source}: {key}: expected a {_type_name(typ)}, got {data[key]!r}")
+                raise ScenarioError(
+                    f"{source}: {key}: expected a {_type_name(typ)}, got {data[key]!r}"
+                )
         if "name" not in data:
             raise ScenarioError(f"{source}: missing field 'name'")
         config: dict[str, Any] = {}
@@ -154,12 +246,17 @@ class Scenario:
         config["surfaces"] = dict(data.get("surfaces", {}))
         config["brakes"] = dict(data.get("brakes", {}))
         config["can"] = dict(data.get("can", {}))  # checked by abs_mj.build with the CAN bridge
-        return cls(name=data["name"], description=data.get("description", ""),
-                   follows=data.get("follows", ""), tags=tuple(data.get("tags", ())),
-                   config=config, source=source)
+        return cls(
+            name=data["name"],
+            description=data.get("description", ""),
+            follows=data.get("follows", ""),
+            tags=tuple(data.get("tags", ())),
+            config=config,
+            source=source,
+        )
 
     @classmethod
-    def from_file(cls, path: str | Path) -> "Scenario":
+    def from_file(cls, path: str | Path) -> Scenario:
         path = Path(path)
         try:
             with path.open("rb") as fh:
@@ -172,12 +269,16 @@ class Scenario:
 
     def to_mapping(self) -> dict[str, Any]:
         """The scenario as a plain mapping (re-loadable with ``from_mapping``)."""
-        out: dict[str, Any] = {"name": self.name, "description": self.description,
-                               "follows": self.follows, "tags": list(self.tags)}
+        out: dict[str, Any] = {
+            "name": self.name,
+            "description": self.description,
+            "follows": self.follows,
+            "tags": list(self.tags),
+        }
         out.update({k: v for k, v in self.config.items()})
         return out
 
-    def replace(self, **sections: Mapping[str, Any]) -> "Scenario":
+    def replace(self, **sections: Mapping[str, Any]) -> Scenario:
         """A copy with some sections' fields overridden (nested one level), revalidated."""
         data = self.to_mapping()
         for key, value in sections.items():
@@ -192,6 +293,7 @@ class Scenario:
 
 def _dataclass_section(section: str, given: Mapping[str, Any], where: str) -> dict[str, Any]:
     from abs_mj.tyre_force import AeroParams, TyreParams
+
     cls = TyreParams if section == "tyre" else AeroParams
     allowed = {f for f in cls.__dataclass_fields__}
     for key, value in given.items():

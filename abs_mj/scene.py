@@ -40,7 +40,7 @@ import sys
 import threading
 import warnings
 import zlib
-from collections.abc import Mapping, Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
 import mujoco
@@ -92,14 +92,14 @@ _SHADE_ELEVATION = math.radians(35.0)
 
 #: Fixed palette [0..1 RGB] of the built-in surface names (abs_mj.tyre.SURFACES, MF_SURFACES).
 SURFACE_RGB: dict[str, tuple[float, float, float]] = {
-    "dry_asphalt": (0.27, 0.27, 0.28),      # dark grey
-    "wet_asphalt": (0.15, 0.17, 0.24),      # darker, bluish grey
-    "dry_concrete": (0.72, 0.72, 0.69),     # light grey
+    "dry_asphalt": (0.27, 0.27, 0.28),  # dark grey
+    "wet_asphalt": (0.15, 0.17, 0.24),  # darker, bluish grey
+    "dry_concrete": (0.72, 0.72, 0.69),  # light grey
     "wet_concrete": (0.52, 0.54, 0.56),
     "dry_cobblestone": (0.55, 0.38, 0.23),  # brown
     "wet_cobblestone": (0.38, 0.26, 0.17),  # darker brown
-    "snow": (0.95, 0.96, 0.98),             # white
-    "ice": (0.68, 0.85, 0.98),              # pale blue
+    "snow": (0.95, 0.96, 0.98),  # white
+    "ice": (0.68, 0.85, 0.98),  # pale blue
 }
 
 # Keyword fallbacks for other names ("concrete", "wet_cobble", "packed_snow", ...): the first token
@@ -143,13 +143,18 @@ def surface_rgba(name: str, alpha: float = 1.0) -> tuple[float, float, float, fl
 
 
 def _check_real(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not math.isfinite(float(value)):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float, np.integer, np.floating))
+        or not math.isfinite(float(value))
+    ):
         raise ParameterError(f"build_model: {name}: must be a finite number, got {value!r}")
     return float(value)
 
 
-def _visual_geom(body: mujoco.MjsBody, *, name: str, group: int, rgba: Sequence[float]) -> mujoco.MjsGeom:
+def _visual_geom(
+    body: mujoco.MjsBody, *, name: str, group: int, rgba: Sequence[float]
+) -> mujoco.MjsGeom:
     g = body.add_geom()
     g.name = name
     g.contype = 0
@@ -157,7 +162,9 @@ def _visual_geom(body: mujoco.MjsBody, *, name: str, group: int, rgba: Sequence[
     g.mass = 0.0
     g.group = group
     g.rgba = list(rgba)
-    g.castshadow = False  # huge flat geoms only cause shadow acne; they still receive the car's shadow
+    g.castshadow = (
+        False  # huge flat geoms only cause shadow acne; they still receive the car's shadow
+    )
     return g
 
 
@@ -196,10 +203,19 @@ def _hillshade(heights: np.ndarray, dx: float, dy: float) -> np.ndarray:
     return np.clip(ndotl / lz, 0.4, 1.6)
 
 
-def build_model(*, model_file: str | Path, road: Road, x_min_m: float = -20.0, x_max_m: float = 200.0,
-                y_min_m: float = -6.0, y_max_m: float = 6.0, surface_names: Sequence[str] | None = None,
-                timestep_s: float | None = None, body_mass_kg: Mapping[str, float] | None = None,
-                body_inertia_kgm2: Mapping[str, Sequence[float]] | None = None) -> mujoco.MjModel:
+def build_model(
+    *,
+    model_file: str | Path,
+    road: Road,
+    x_min_m: float = -20.0,
+    x_max_m: float = 200.0,
+    y_min_m: float = -6.0,
+    y_max_m: float = 6.0,
+    surface_names: Sequence[str] | None = None,
+    timestep_s: float | None = None,
+    body_mass_kg: Mapping[str, float] | None = None,
+    body_inertia_kgm2: Mapping[str, Sequence[float]] | None = None,
+) -> mujoco.MjModel:
     """The vehicle model of ``model_file`` with the road drawn over x_min..x_max, y_min..y_max.
 
     ``body_mass_kg`` / ``body_inertia_kgm2`` override named bodies' inertial properties (e.g. a
@@ -210,23 +226,34 @@ def build_model(*, model_file: str | Path, road: Road, x_min_m: float = -20.0, x
     ModelError when the file cannot be loaded or the result does not compile.
     """
     if not isinstance(road, Road):
-        raise ParameterError(f"build_model: road: must be an abs_mj.road.Road, got {type(road).__name__}")
+        raise ParameterError(
+            f"build_model: road: must be an abs_mj.road.Road, got {type(road).__name__}"
+        )
     x_min_m, x_max_m = _check_real("x_min_m", x_min_m), _check_real("x_max_m", x_max_m)
     y_min_m, y_max_m = _check_real("y_min_m", y_min_m), _check_real("y_max_m", y_max_m)
     if not (x_min_m < x_max_m and y_min_m < y_max_m):
-        raise ParameterError(f"build_model: need x_min_m < x_max_m and y_min_m < y_max_m, got "
-                             f"x {x_min_m:g}..{x_max_m:g}, y {y_min_m:g}..{y_max_m:g}")
+        raise ParameterError(
+            f"build_model: need x_min_m < x_max_m and y_min_m < y_max_m, got "
+            f"x {x_min_m:g}..{x_max_m:g}, y {y_min_m:g}..{y_max_m:g}"
+        )
     n_surf = len(road.friction.surfaces)
     if surface_names is None:
         names = tuple(road.friction.surfaces)
     else:
-        if isinstance(surface_names, str) or not isinstance(surface_names, Sequence) \
-                or not all(isinstance(n, str) for n in surface_names):
-            raise ParameterError(f"build_model: surface_names: must be a sequence of strings, got {surface_names!r}")
+        if (
+            isinstance(surface_names, str)
+            or not isinstance(surface_names, Sequence)
+            or not all(isinstance(n, str) for n in surface_names)
+        ):
+            raise ParameterError(
+                f"build_model: surface_names: must be a sequence of strings, got {surface_names!r}"
+            )
         names = tuple(surface_names)
         if len(names) != n_surf:
-            raise ParameterError(f"build_model: surface_names: need one name per road surface "
-                                 f"{list(road.friction.surfaces)}, got {list(names)}")
+            raise ParameterError(
+                f"build_model: surface_names: need one name per road surface "
+                f"{list(road.friction.surfaces)}, got {list(names)}"
+            )
     if timestep_s is not None:
         timestep_s = _check_real("timestep_s", timestep_s)
         if timestep_s <= 0.0:
@@ -259,7 +286,9 @@ def build_model(*, model_file: str | Path, road: Road, x_min_m: float = -20.0, x
     alpha = OVERLAY_ALPHA if rough else 1.0
     half_t = 0.5 * ZONE_THICKNESS_M
     for k, (x0, x1, y0, y1, idx) in enumerate(zones):
-        g = _visual_geom(world, name=f"road_zone_{k}", group=group, rgba=surface_rgba(names[idx], alpha))
+        g = _visual_geom(
+            world, name=f"road_zone_{k}", group=group, rgba=surface_rgba(names[idx], alpha)
+        )
         g.type = mujoco.mjtGeom.mjGEOM_BOX
         g.size = [0.5 * (x1 - x0), 0.5 * (y1 - y0), half_t]
         g.pos = [0.5 * (x0 + x1), 0.5 * (y0 + y1), -half_t]
@@ -268,8 +297,9 @@ def build_model(*, model_file: str | Path, road: Road, x_min_m: float = -20.0, x
     if rough:
         lx, ly = x_max_m - x_min_m, y_max_m - y_min_m
         nx, ny = _hfield_shape(lx, ly)
-        heights = road.height.grid(x_min_m=x_min_m, x_max_m=x_max_m, y_min_m=y_min_m, y_max_m=y_max_m,
-                                   nx=nx, ny=ny)
+        heights = road.height.grid(
+            x_min_m=x_min_m, x_max_m=x_max_m, y_min_m=y_min_m, y_max_m=y_max_m, nx=nx, ny=ny
+        )
         zmin, zmax = float(heights.min()), float(heights.max())
         span = zmax - zmin
         if span > 1e-9:
@@ -278,8 +308,13 @@ def build_model(*, model_file: str | Path, road: Road, x_min_m: float = -20.0, x
             span = 1e-6
             elevation = np.zeros_like(heights)
         # MuJoCo: row 0 of the data is at -y, column 0 at -x, as road.grid returns them.
-        spec.add_hfield(name="road_hfield", size=[0.5 * lx, 0.5 * ly, span, HFIELD_BASE_M],
-                        nrow=ny, ncol=nx, userdata=elevation.ravel().tolist())
+        spec.add_hfield(
+            name="road_hfield",
+            size=[0.5 * lx, 0.5 * ly, span, HFIELD_BASE_M],
+            nrow=ny,
+            ncol=nx,
+            userdata=elevation.ravel().tolist(),
+        )
 
         # Texture: MuJoCo stretches a 2D texture once over the height field (texrepeat 1, not
         # uniform) with texel column 0 at -x and texel row 0 at +y (image order).
@@ -290,13 +325,25 @@ def build_model(*, model_file: str | Path, road: Road, x_min_m: float = -20.0, x
         yc = y_min_m + (np.arange(th) + 0.5) * tdy
         idx_map = _zone_index_map(zones, xc, yc)
         palette = np.array([surface_rgba(n)[:3] for n in names], dtype=float)
-        tex_heights = road.height.grid(x_min_m=float(xc[0]), x_max_m=float(xc[-1]), y_min_m=float(yc[0]),
-                                       y_max_m=float(yc[-1]), nx=tw, ny=th)
+        tex_heights = road.height.grid(
+            x_min_m=float(xc[0]),
+            x_max_m=float(xc[-1]),
+            y_min_m=float(yc[0]),
+            y_max_m=float(yc[-1]),
+            nx=tw,
+            ny=th,
+        )
         shade = _hillshade(tex_heights, tdx, tdy)
         rgb = np.clip(palette[idx_map] * shade[..., None], 0.0, 1.0)
         img = np.round(rgb[::-1] * 255.0).astype(np.uint8)  # flip: texel row 0 is at +y
-        spec.add_texture(name="road_hfield_tex", type=mujoco.mjtTexture.mjTEXTURE_2D, width=tw, height=th,
-                         nchannel=3, data=img.ravel().tolist())
+        spec.add_texture(
+            name="road_hfield_tex",
+            type=mujoco.mjtTexture.mjTEXTURE_2D,
+            width=tw,
+            height=th,
+            nchannel=3,
+            data=img.ravel().tolist(),
+        )
         mat = spec.add_material(name="road_hfield_mat")
         mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "road_hfield_tex"
         mat.rgba = [1.0, 1.0, 1.0, 1.0]
@@ -314,7 +361,9 @@ def build_model(*, model_file: str | Path, road: Road, x_min_m: float = -20.0, x
     try:
         return spec.compile()
     except Exception as exc:
-        raise ModelError(f"build_model: the model of {path} with the road does not compile: {exc}") from None
+        raise ModelError(
+            f"build_model: the model of {path} with the road does not compile: {exc}"
+        ) from None
 
 
 # --------------------------------------------------------------------------------------------------
@@ -328,11 +377,11 @@ _last_error: str | None = None
 class _GL:
     """Which OpenGL backend renders in this process (decided on the first render_frame)."""
 
-    cls = None                   # GL context class that worked
-    name = ""                    # its name, e.g. "egl"
+    cls = None  # GL context class that worked
+    name = ""  # its name, e.g. "egl"
     ever_rendered = False
-    failed: str | None = None    # set when no backend can work in this process
-    context_made = False         # set by the checked context class once a context exists
+    failed: str | None = None  # set when no backend can work in this process
+    context_made = False  # set by the checked context class once a context exists
 
 
 def last_render_error() -> str | None:
@@ -392,11 +441,13 @@ def _checked(name: str, cls: type) -> type:
     before MuJoCo is asked to use it.
     """
     if name not in _checked_classes:
+
         def __init__(self, max_width, max_height, _base=cls, _name=name):
             _base.__init__(self, max_width, max_height)
             if not getattr(self, "_context", True):
                 raise RuntimeError(f"{_name}: no OpenGL context (no display or no driver)")
             _GL.context_made = True
+
         _checked_classes[name] = type(f"_Checked{cls.__name__}", (cls,), {"__init__": __init__})
     return _checked_classes[name]
 
@@ -432,10 +483,14 @@ def _make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Ren
         try:
             cls = load()
             if cls is None:
-                raise RuntimeError(f"rendering is disabled (MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r})")
+                raise RuntimeError(
+                    f"rendering is disabled (MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r})"
+                )
             checked = _checked(name, cls)
             with _gl_context_class(checked), warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # GLFW warns per failed call; the reason says it once
+                warnings.simplefilter(
+                    "ignore"
+                )  # GLFW warns per failed call; the reason says it once
                 renderer = mujoco.Renderer(model, height, width, max_geom=max_geom)
         except Exception as exc:  # no display, no EGL device, no libOSMesa, ...
             reasons.append(f"{name}: {_one_line(exc)}")
@@ -448,17 +503,31 @@ def _make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Ren
         _GL.cls, _GL.name = cls, name
         return renderer
     chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
-    hint = "" if chosen in ("egl", "osmesa") else \
-        "; headless: set MUJOCO_GL=egl or MUJOCO_GL=osmesa before mujoco is imported"
-    reason = "no OpenGL context could be created (" + "; ".join(reasons or ["no backend to try"]) + ")" + hint
+    hint = (
+        ""
+        if chosen in ("egl", "osmesa")
+        else "; headless: set MUJOCO_GL=egl or MUJOCO_GL=osmesa before mujoco is imported"
+    )
+    reason = (
+        "no OpenGL context could be created ("
+        + "; ".join(reasons or ["no backend to try"])
+        + ")"
+        + hint
+    )
     if _GL.cls is None:
         _GL.failed = reason  # nothing ever worked: do not try (and warn) again on every frame
     _fail(reason)
     return None
 
 
-def render_frame(model: mujoco.MjModel, data: mujoco.MjData, *, camera: str = "chase", width: int = 640,
-                 height: int = 360) -> np.ndarray | None:
+def render_frame(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    *,
+    camera: str = "chase",
+    width: int = 640,
+    height: int = 360,
+) -> np.ndarray | None:
     """One RGB frame (height, width, 3) uint8 of ``data`` seen from ``camera``, or None.
 
     None comes with a one-line reason in :func:`last_render_error` (also logged as a warning): no
@@ -479,12 +548,21 @@ def render_frame(model: mujoco.MjModel, data: mujoco.MjData, *, camera: str = "c
             width, height = int(width), int(height)
             offw, offh = model.vis.global_.offwidth, model.vis.global_.offheight
             if width > offw or height > offh:
-                _fail(f"{width}x{height} exceeds the model's offscreen buffer {offw}x{offh} "
-                      f"(<visual><global offwidth=... offheight=...>)")
+                _fail(
+                    f"{width}x{height} exceeds the model's offscreen buffer {offw}x{offh} "
+                    f"(<visual><global offwidth=... offheight=...>)"
+                )
                 return None
-            cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) if isinstance(camera, str) else -2
+            cam_id = (
+                mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+                if isinstance(camera, str)
+                else -2
+            )
             if cam_id < 0:
-                cams = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam)]
+                cams = [
+                    mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i)
+                    for i in range(model.ncam)
+                ]
                 _fail(f"model has no camera {camera!r}; cameras: {cams}")
                 return None
             renderer = _make_renderer(model, width, height)

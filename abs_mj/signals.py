@@ -65,8 +65,12 @@ WHEEL_SIGNALS: tuple[Signal, ...] = (
     _wheel("mu_used", "-", "friction used sqrt(Fx^2 + Fy^2) / Fz [-]"),
     _wheel("pressure_pa", "Pa", "wheel-cylinder pressure [Pa]"),
     _wheel("torque_nm", "N m", "brake torque [N m]"),
-    _wheel("surface", "", "index of the road surface under the wheel (road.friction.surfaces)",
-           integer=True),
+    _wheel(
+        "surface",
+        "",
+        "index of the road surface under the wheel (road.friction.surfaces)",
+        integer=True,
+    ),
 )
 """What the recorder stores per log row for each wheel, in recorder order."""
 
@@ -85,15 +89,30 @@ LOGGED_WHEEL_SIGNALS: tuple[Signal, ...] = (
     _wheel("pressure_pa", "Pa", "wheel-cylinder pressure [Pa]"),
     _wheel("torque_nm", "N m", "brake torque [N m]"),
     _wheel("valve_mode", "", "hydraulic valve mode: -1 decrease, 0 hold, 1 increase", integer=True),
-    _wheel("locked", "", "1 while slip_x > metrics.lock_slip above metrics.lock_min_speed_kmh",
-           integer=True),
-    _wheel("surface", "", "index of the road surface under the wheel (road.friction.surfaces)",
-           integer=True),
+    _wheel(
+        "locked",
+        "",
+        "1 while slip_x > metrics.lock_slip above metrics.lock_min_speed_kmh",
+        integer=True,
+    ),
+    _wheel(
+        "surface",
+        "",
+        "index of the road surface under the wheel (road.friction.surfaces)",
+        integer=True,
+    ),
 )
 """The fields of one wheel in a /wheels log message, in message order."""
 
 FROM_PLANT: tuple[str, ...] = (
-    "omega_radps", "wheel_speed_mps", "radius_m", "slip_x", "slip_y", "fx_n", "fy_n", "fz_n",
+    "omega_radps",
+    "wheel_speed_mps",
+    "radius_m",
+    "slip_x",
+    "slip_y",
+    "fx_n",
+    "fy_n",
+    "fz_n",
 )
 """Per-wheel signals the recorder copies from the plant's arrays of the same names."""
 

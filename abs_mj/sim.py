@@ -19,8 +19,7 @@ import mujoco
 import numpy as np
 
 from abs_mj import brakes as brakes_mod
-from abs_mj import can_bridge
-from abs_mj import scene
+from abs_mj import can_bridge, scene
 from abs_mj import signals as signals_mod
 from abs_mj import tyre as tyre_mod
 from abs_mj.build import (
@@ -41,8 +40,16 @@ from abs_mj.native_plant import NativePlant, is_native
 from abs_mj.plant import Plant, assert_finite
 from abs_mj.scenario import Scenario
 
-__all__ = ["Parts", "RunObserver", "RunResult", "Simulation", "build_parts", "controller_preset",
-           "make_controllers", "run"]
+__all__ = [
+    "Parts",
+    "RunObserver",
+    "RunResult",
+    "Simulation",
+    "build_parts",
+    "controller_preset",
+    "make_controllers",
+    "run",
+]
 
 KMH = 1.0 / 3.6
 ROLLOVER_RAD = math.radians(45.0)
@@ -78,8 +85,14 @@ _settle_cache: dict[tuple, np.ndarray] = {}
 class Simulation:
     """One run of one scenario. ``run()`` may be called once."""
 
-    def __init__(self, scenario: Scenario, *, controller_factory: Callable[[str], Any] | None = None,
-                 control_path: ControlPath | None = None, observers: Sequence[RunObserver] = ()) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        controller_factory: Callable[[str], Any] | None = None,
+        control_path: ControlPath | None = None,
+        observers: Sequence[RunObserver] = (),
+    ) -> None:
         self.scenario = scenario
         parts = build_parts(scenario)
         cfg = scenario.config
@@ -90,25 +103,40 @@ class Simulation:
         x_max = min(2000.0, 1.2 * v0 * v0 / (2.0 * 9.81 * max(mu_low, 0.02)) + 30.0)
         masses, inertias = inertial_overrides(cfg["vehicle"], where=scenario.source)
         # +-15 m across: a car that yaws and drifts on split mu stays on the drawn road
-        self.model = scene.build_model(model_file=parts.model_file, road=parts.road, x_min_m=-10.0,
-                                       x_max_m=x_max, y_min_m=-15.0, y_max_m=15.0,
-                                       timestep_s=cfg["sim"]["physics_dt_s"],
-                                       body_mass_kg=masses, body_inertia_kgm2=inertias)
+        self.model = scene.build_model(
+            model_file=parts.model_file,
+            road=parts.road,
+            x_min_m=-10.0,
+            x_max_m=x_max,
+            y_min_m=-15.0,
+            y_max_m=15.0,
+            timestep_s=cfg["sim"]["physics_dt_s"],
+            body_mass_kg=masses,
+            body_inertia_kgm2=inertias,
+        )
         self.data = mujoco.MjData(self.model)
         vehicle = cfg["vehicle"]
         plant_cls = NativePlant if cfg["sim"]["native"] else Plant
-        self.plant = plant_cls(model=self.model, data=self.data, road=parts.road, surfaces=parts.surfaces,
-                           tyre=parts.tyre, aero=parts.aero,
-                           load_transfer_h_over_l=vehicle["load_transfer_h_over_l"])
+        self.plant = plant_cls(
+            model=self.model,
+            data=self.data,
+            road=parts.road,
+            surfaces=parts.surfaces,
+            tyre=parts.tyre,
+            aero=parts.aero,
+            load_transfer_h_over_l=vehicle["load_transfer_h_over_l"],
+        )
         self.wheels = tuple(w.key for w in self.plant.wheels)
         n = len(self.wheels)
-        self.brakes = brakes_mod.make_brake_system(parts.brake_params, n_wheels=n,
-                                                   dt_s=cfg["sim"]["physics_dt_s"])
+        self.brakes = brakes_mod.make_brake_system(
+            parts.brake_params, n_wheels=n, dt_s=cfg["sim"]["physics_dt_s"]
+        )
         ctrl = cfg["controller"]
         self.controller_preset = controller_preset(cfg)
         if controller_factory is None:
             self.controllers, self.coordinator = make_controllers(
-                cfg, n_wheels=n, torque_gain_nm_per_pa=self.brakes.torque_gain_nm_per_pa)
+                cfg, n_wheels=n, torque_gain_nm_per_pa=self.brakes.torque_gain_nm_per_pa
+            )
         else:
             self.controllers = [controller_factory(k) for k in self.wheels]
             self.coordinator = None
@@ -117,29 +145,46 @@ class Simulation:
         for c in self.controllers:
             n_c = int(round(c.period_s / dt))
             if n_c < 1 or abs(n_c * dt - c.period_s) > 1e-9:
-                raise ScenarioError(f"{scenario.source}: controller period {c.period_s} s is not a whole "
-                                    f"number of physics steps of {dt} s (sim.physics_dt_s)")
+                raise ScenarioError(
+                    f"{scenario.source}: controller period {c.period_s} s is not a whole "
+                    f"number of physics steps of {dt} s (sim.physics_dt_s)"
+                )
             self._ctrl_steps.append(n_c)
         self._truth = [bool(getattr(c, "needs_truth", False)) for c in self.controllers]
         self.observers = list(observers)
-        self.nominal_radius_m = calibrated_radius_m(model=self.model, tyre=parts.tyre,
-                                                    n_wheels=len(self.wheels))
+        self.nominal_radius_m = calibrated_radius_m(
+            model=self.model, tyre=parts.tyre, n_wheels=len(self.wheels)
+        )
         if control_path is None and parts.can.enabled:
             control_path = can_bridge.make_control_path(
-                config=parts.can, controllers=self.controllers, coordinator=self.coordinator,
-                wheels=self.wheels, physics_dt_s=dt, nominal_radius_m=self.nominal_radius_m,
-                seed=cfg["sim"]["seed"], preset=self.controller_preset, where=f"{scenario.source}: can")
+                config=parts.can,
+                controllers=self.controllers,
+                coordinator=self.coordinator,
+                wheels=self.wheels,
+                physics_dt_s=dt,
+                nominal_radius_m=self.nominal_radius_m,
+                seed=cfg["sim"]["seed"],
+                preset=self.controller_preset,
+                where=f"{scenario.source}: can",
+            )
             self.controllers = control_path.controllers  # [can.controllers] may replace some
-            self.observers.insert(0, control_path)  # first: its finish() fills metrics["can"], closes buses
+            self.observers.insert(
+                0, control_path
+            )  # first: its finish() fills metrics["can"], closes buses
         elif control_path is None:
             ref = ctrl["reference"]
             use_estimator = ref == "estimator" or (ref == "auto" and vehicle["model"] == "car")
-            control_path = DirectControl(controllers=self.controllers, coordinator=self.coordinator,
-                                         steps_per_sample=self._ctrl_steps,
-                                         reference=ReferenceSpeedEstimator() if use_estimator else None)
+            control_path = DirectControl(
+                controllers=self.controllers,
+                coordinator=self.coordinator,
+                steps_per_sample=self._ctrl_steps,
+                reference=ReferenceSpeedEstimator() if use_estimator else None,
+            )
         self.control = control_path
-        self._steer_act = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"steer_{k}")
-                           for k in ("fl", "fr")]
+        self._steer_act = [
+            mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"steer_{k}")
+            for k in ("fl", "fr")
+        ]
         self._free = self.model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
         self._vel6 = np.zeros(6)
         self._acc6 = np.zeros(6)
@@ -159,9 +204,17 @@ class Simulation:
         m, d, plant = self.model, self.data, self.plant
         cfg = self.cfg
         sim = cfg["sim"]
-        key = (repr(sorted(cfg["vehicle"].items())), m.opt.timestep, plant.tyre, sim["settle_s"],
-               repr(cfg["road"]), repr(cfg["surfaces"]), repr(cfg["aero"]),
-               sim["friction_speed_term"], sim["friction_load_term"])
+        key = (
+            repr(sorted(cfg["vehicle"].items())),
+            m.opt.timestep,
+            plant.tyre,
+            sim["settle_s"],
+            repr(cfg["road"]),
+            repr(cfg["surfaces"]),
+            repr(cfg["aero"]),
+            sim["friction_speed_term"],
+            sim["friction_load_term"],
+        )
         qpos = _settle_cache.get(key)
         if qpos is None:
             mujoco.mj_resetData(m, d)
@@ -171,7 +224,9 @@ class Simulation:
             # Settle with a heavily damped tyre (the real one is lightly damped and would still ring
             # after seconds); only the equilibrium pose is kept, so this damping never reaches a run.
             tyre = plant.tyre
-            plant.tyre = dataclasses.replace(tyre, vertical_damping_ns_per_m=20.0 * max(tyre.vertical_damping_ns_per_m, 300.0))
+            plant.tyre = dataclasses.replace(
+                tyre, vertical_damping_ns_per_m=20.0 * max(tyre.vertical_damping_ns_per_m, 300.0)
+            )
             try:
                 for _ in range(steps):
                     plant.step()
@@ -186,13 +241,16 @@ class Simulation:
         d.qpos[:] = qpos
         plant.reset_state()
         plant.forward()
+
     def _launch(self, speed_mps: float) -> None:
         """Give the settled car its initial speed, wheels rolling freely."""
         m, d, plant = self.model, self.data, self.plant
         if self._free:
             d.qvel[0] = speed_mps  # free joint: world-frame linear velocity first
         else:
-            d.qvel[m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "travel")]] = speed_mps
+            d.qvel[m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "travel")]] = (
+                speed_mps
+            )
         for i, wh in enumerate(plant.wheels):
             d.qvel[wh.spin_dof] = speed_mps / plant.radius_m[i]
         plant.forward()
@@ -230,9 +288,15 @@ class Simulation:
             self.steering_wheel_rad = math.radians(driver["steering_wheel_angle_deg"])
             lane = None
             if driver["steering"] == "lane_keep" and self._steer_act[0] >= 0:
-                lane = LaneKeepingDriver(LaneKeepParams(preview_time_s=driver["preview_time_s"],
-                                                        lag_s=driver["lag_s"], max_rate_dps=driver["max_rate_dps"]),
-                                         wheelbase_m=self._wheelbase_m(), steering_ratio=ratio)
+                lane = LaneKeepingDriver(
+                    LaneKeepParams(
+                        preview_time_s=driver["preview_time_s"],
+                        lag_s=driver["lag_s"],
+                        max_rate_dps=driver["max_rate_dps"],
+                    ),
+                    wheelbase_m=self._wheelbase_m(),
+                    steering_ratio=ratio,
+                )
                 c = plant.chassis
                 lane.reset(y0_m=float(d.xipos[c][1]), yaw0_rad=_yaw(d.xquat[c]))
                 n_drv = int(round(lane.p.period_s / dt))
@@ -274,15 +338,23 @@ class Simulation:
                     if lane is not None and k % n_drv == 0:
                         c = plant.chassis
                         self.steering_wheel_rad = lane.update(
-                            t_s=t, x_m=float(d.xipos[c][0]), y_m=float(d.xipos[c][1]),
-                            yaw_rad=_yaw(d.xquat[c]), speed_mps=self._speed())
+                            t_s=t,
+                            x_m=float(d.xipos[c][0]),
+                            y_m=float(d.xipos[c][1]),
+                            yaw_rad=_yaw(d.xquat[c]),
+                            speed_mps=self._speed(),
+                        )
                         self._set_steering(self.steering_wheel_rad / ratio)
                     if braking and k % n_ctl == 0:
                         new = self.control.step(k=k, t_s=t, sense=self._sense)
                         if new is not None:
                             commands = new
-                    brakes.step(dt_s=dt, pedal=driver["pedal"] if braking else 0.0,
-                                commands=commands if braking else idle, wheel_speed_rad_s=plant.omega_radps)
+                    brakes.step(
+                        dt_s=dt,
+                        pedal=driver["pedal"] if braking else 0.0,
+                        commands=commands if braking else idle,
+                        wheel_speed_rad_s=plant.omega_radps,
+                    )
                     for i in range(n):
                         plant.brake_torque_nm[i] = brakes.torque_nm[i]
                     plant.step()
@@ -299,7 +371,11 @@ class Simulation:
                         assert_finite(d, where=self.scenario.source)
                         self._check_stable(rec)
                         # standstill is detected on the log grid (the speed is computed there anyway)
-                        if braking and stop_step < 0 and rec.last_speed_mps < simc["stop_speed_mps"]:
+                        if (
+                            braking
+                            and stop_step < 0
+                            and rec.last_speed_mps < simc["stop_speed_mps"]
+                        ):
                             stop_step = k
                             self._event(events, rec.last_time_s, "standstill", "")
                     if quiet and braking:
@@ -336,21 +412,35 @@ class Simulation:
                 energy["other_constraints"] = -(constraint_work + brake_work)
                 energy["mechanical_lost"] = energy0 - self._mech_energy()
         mass = float(sum(m.body_mass))
-        metrics = compute_metrics(signals=signals, wheels=self.wheels, events=events,
-                                  lock_slip=cfg["metrics"]["lock_slip"],
-                                  lock_min_speed_mps=cfg["metrics"]["lock_min_speed_kmh"] * KMH,
-                                  nominal_speed_mps=cfg["vehicle"]["initial_speed_kmh"] * KMH)
+        metrics = compute_metrics(
+            signals=signals,
+            wheels=self.wheels,
+            events=events,
+            lock_slip=cfg["metrics"]["lock_slip"],
+            lock_min_speed_mps=cfg["metrics"]["lock_min_speed_kmh"] * KMH,
+            nominal_speed_mps=cfg["vehicle"]["initial_speed_kmh"] * KMH,
+        )
         metrics["wall_time_s"] = time.perf_counter() - wall0
-        result = RunResult(scenario=self.scenario, wheels=self.wheels, signals=signals, events=events,
-                           metrics=metrics, energy_j=energy, static_loads_n=static_loads,
-                           total_mass_kg=mass, error=error)
+        result = RunResult(
+            scenario=self.scenario,
+            wheels=self.wheels,
+            signals=signals,
+            events=events,
+            metrics=metrics,
+            energy_j=energy,
+            static_loads_n=static_loads,
+            total_mass_kg=mass,
+            error=error,
+        )
         for ob in self.observers:
             ob.finish(self, result)
         if interrupted:
             raise KeyboardInterrupt
         return result
 
-    def _event(self, events: list[tuple[float, str, str]], t: float, name: str, detail: str) -> None:
+    def _event(
+        self, events: list[tuple[float, str, str]], t: float, name: str, detail: str
+    ) -> None:
         events.append((t, name, detail))
         for ob in self.observers:
             ob.event(self, t, name, detail)
@@ -366,16 +456,22 @@ class Simulation:
         x0, x1, _, x3, x4, _, x6, x7, _ = d.xmat[plant.chassis].tolist()
         _, _, wz, vx, vy, _ = vel.tolist()
         return Snapshot(
-            t_s=d.time, wheels=self.wheels, wheel_speed_radps=tuple(plant.omega_radps),
+            t_s=d.time,
+            wheels=self.wheels,
+            wheel_speed_radps=tuple(plant.omega_radps),
             nominal_radius_m=self.nominal_radius_m,
             accel_x_mps2=a3 * x0 + a4 * x3 + a5 * x6,
             accel_y_mps2=a3 * x1 + a4 * x4 + a5 * x7,
-            yaw_rate_radps=wz, vehicle_speed_mps=math.hypot(vx, vy),
-            master_pressure_pa=brakes.master_pressure_pa, wheel_pressure_pa=tuple(brakes.pressure_pa),
-            optimal_slip=tuple(plant.optimal_slip(i) if self._truth[i] else None
-                               for i in range(len(self.wheels))))
+            yaw_rate_radps=wz,
+            vehicle_speed_mps=math.hypot(vx, vy),
+            master_pressure_pa=brakes.master_pressure_pa,
+            wheel_pressure_pa=tuple(brakes.pressure_pa),
+            optimal_slip=tuple(
+                plant.optimal_slip(i) if self._truth[i] else None for i in range(len(self.wheels))
+            ),
+        )
 
-    def _check_stable(self, rec: "_Recorder") -> None:
+    def _check_stable(self, rec: _Recorder) -> None:
         """Stop a run whose result would be meaningless, with a clear error.
 
         MuJoCo resets the data itself when positions, velocities or accelerations blow up (its BADQPOS,
@@ -385,11 +481,16 @@ class Simulation:
         """
         d = self.data
         W = mujoco.mjtWarning
-        for warning, what in ((W.mjWARN_BADQACC, "accelerations"), (W.mjWARN_BADQVEL, "velocities"),
-                              (W.mjWARN_BADQPOS, "positions")):
+        for warning, what in (
+            (W.mjWARN_BADQACC, "accelerations"),
+            (W.mjWARN_BADQVEL, "velocities"),
+            (W.mjWARN_BADQPOS, "positions"),
+        ):
             if d.warning[warning].number > 0:
-                raise SimulationError(f"{self.scenario.source}: the simulation diverged (MuJoCo: unstable "
-                                      f"{what}) near t = {rec.last_time_s:.3f} s")
+                raise SimulationError(
+                    f"{self.scenario.source}: the simulation diverged (MuJoCo: unstable "
+                    f"{what}) near t = {rec.last_time_s:.3f} s"
+                )
         i = rec.n - 1
         if i >= 0:
             roll, pitch = rec.s["roll_rad"][i], rec.s["pitch_rad"][i]
@@ -397,7 +498,8 @@ class Simulation:
                 raise SimulationError(
                     f"{self.scenario.source}: the vehicle rolled over (roll {math.degrees(roll):.0f} deg, pitch "
                     f"{math.degrees(pitch):.0f} deg) at t = {rec.last_time_s:.3f} s; the plant models tyres on "
-                    f"their tread and no body-ground contact, so the run stops here")
+                    f"their tread and no body-ground contact, so the run stops here"
+                )
 
     def _set_steering(self, road_wheel_rad: float) -> None:
         for a in self._steer_act:
@@ -412,7 +514,9 @@ class Simulation:
     # -- vehicle-level state ----------------------------------------------------------------------
     def _speed(self) -> float:
         vel = self._vel6
-        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self.plant.chassis, vel, 0)
+        mujoco.mj_objectVelocity(
+            self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self.plant.chassis, vel, 0
+        )
         return math.hypot(vel[3], vel[4])
 
     def _accel_x(self) -> tuple[float, float]:
@@ -459,7 +563,11 @@ class _Recorder:
         self.w = {k: np.zeros((capacity, n_wheels)) for k in self.WHEEL}
         fields = plant.WHEEL_BLOCK_FIELDS if plant is not None else ()
         self._block: np.ndarray | None = None
-        if all(k in fields for k in self._FROM_PLANT) and plant is not None and len(plant.wheels) == n_wheels:
+        if (
+            all(k in fields for k in self._FROM_PLANT)
+            and plant is not None
+            and len(plant.wheels) == n_wheels
+        ):
             self._block = np.zeros((capacity, len(fields), n_wheels))
             for k in self._FROM_PLANT:
                 self.w[k] = self._block[:, fields.index(k), :]
@@ -487,8 +595,22 @@ class _Recorder:
         ax, ax_sensor = sim._accel_x()
         t_eval = plant.eval_time_s  # MuJoCo's kinematics are those of the last evaluation
         # in SCALARS order
-        self._scal[i] = (t_eval, x, y, z, vx, vy, speed, yaw, pitch, roll, wz, ax, ax_sensor,
-                         math.degrees(sim.steering_wheel_rad))
+        self._scal[i] = (
+            t_eval,
+            x,
+            y,
+            z,
+            vx,
+            vy,
+            speed,
+            yaw,
+            pitch,
+            roll,
+            wz,
+            ax,
+            ax_sensor,
+            math.degrees(sim.steering_wheel_rad),
+        )
         self.last_speed_mps = speed
         self.last_time_s = t_eval
         wv = self.w
@@ -530,7 +652,9 @@ class _Recorder:
     def finish(self) -> dict[str, np.ndarray]:
         n = self.n
         w = self.w
-        w["wheel_slip"][:n] = self._wheel_slip(w["omega_radps"][:n], w["radius_m"][:n], w["wheel_speed_mps"][:n])
+        w["wheel_slip"][:n] = self._wheel_slip(
+            w["omega_radps"][:n], w["radius_m"][:n], w["wheel_speed_mps"][:n]
+        )
         w["mu_used"][:n] = self._mu_used(w["fx_n"][:n], w["fy_n"][:n], w["fz_n"][:n])
         out = {k: v[:n].copy() for k, v in self.s.items()}
         out.update({k: v[:n].copy() for k, v in w.items()})
@@ -541,5 +665,6 @@ def run(scenario: Scenario | str, **kwargs: Any) -> RunResult:
     """Run a scenario (object, registered name or file path) and return its result."""
     if isinstance(scenario, str):
         from abs_mj import scenarios
+
         scenario = scenarios.load(scenario)
     return Simulation(scenario, **kwargs).run()

@@ -28,9 +28,17 @@ from typing import Any
 
 from abs_mj.errors import ScenarioError
 
-METRIC_COLUMNS = ("stopping_distance_m", "stopping_time_s", "mfdd_mps2", "max_abs_yaw_rate_dps",
-                  "max_lateral_offset_m", "max_heading_deviation_deg", "max_steering_correction_deg",
-                  "sim_time_s", "wall_time_s")
+METRIC_COLUMNS = (
+    "stopping_distance_m",
+    "stopping_time_s",
+    "mfdd_mps2",
+    "max_abs_yaw_rate_dps",
+    "max_lateral_offset_m",
+    "max_heading_deviation_deg",
+    "max_steering_correction_deg",
+    "sim_time_s",
+    "wall_time_s",
+)
 
 
 @dataclass(frozen=True)
@@ -45,8 +53,12 @@ class Run:
         return " ".join(parts)
 
 
-def grid(*, scenarios: Sequence[str], controllers: Sequence[str | None] = (None,),
-         params: Mapping[str, Sequence[Any]] | None = None) -> list[Run]:
+def grid(
+    *,
+    scenarios: Sequence[str],
+    controllers: Sequence[str | None] = (None,),
+    params: Mapping[str, Sequence[Any]] | None = None,
+) -> list[Run]:
     """Cartesian product of scenarios, controllers and every parameter's values."""
     params = dict(params or {})
     keys = sorted(params)
@@ -57,7 +69,9 @@ def grid(*, scenarios: Sequence[str], controllers: Sequence[str | None] = (None,
     return out
 
 
-def _apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any], *, where: str) -> dict[str, Any]:
+def _apply_overrides(
+    data: dict[str, Any], overrides: Mapping[str, Any], *, where: str
+) -> dict[str, Any]:
     for dotted, value in overrides.items():
         keys = dotted.split(".")
         node = data
@@ -76,6 +90,7 @@ def build_scenario(run: Run):
     """The validated Scenario of one sweep run."""
     from abs_mj import scenarios as registry
     from abs_mj.scenario import Scenario
+
     base = registry.load(run.scenario)
     data = base.to_mapping()
     data = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in data.items()}
@@ -90,8 +105,12 @@ def build_scenario(run: Run):
 def run_one(run: Run, mcap_dir: str | None = None) -> dict[str, Any]:
     """Run one sweep entry in this process and return its table row (never raises)."""
     from abs_mj.sim import Simulation
-    row: dict[str, Any] = {"scenario": run.scenario, "controller": run.controller or "",
-                           **{f"param:{k}": v for k, v in sorted(run.overrides.items())}}
+
+    row: dict[str, Any] = {
+        "scenario": run.scenario,
+        "controller": run.controller or "",
+        **{f"param:{k}": v for k, v in sorted(run.overrides.items())},
+    }
     try:
         sc = build_scenario(run)
         row["controller"] = sc.config["controller"]["name"]
@@ -117,12 +136,20 @@ def run_one(run: Run, mcap_dir: str | None = None) -> dict[str, Any]:
     return row
 
 
-def run_sweep(runs: Sequence[Run], *, workers: int = 1, backend: str = "local", scheduler: str | None = None,
-              mcap_dir: str | None = None, progress: Callable[[int, int, dict[str, Any]], None] | None = None
-              ) -> list[dict[str, Any]]:
+def run_sweep(
+    runs: Sequence[Run],
+    *,
+    workers: int = 1,
+    backend: str = "local",
+    scheduler: str | None = None,
+    mcap_dir: str | None = None,
+    progress: Callable[[int, int, dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
     """Run every entry; rows in the order of ``runs``."""
     if backend not in ("local", "dask"):
-        raise ScenarioError(f"sweep backend: {backend!r} is not allowed; allowed: ['local', 'dask']")
+        raise ScenarioError(
+            f"sweep backend: {backend!r} is not allowed; allowed: ['local', 'dask']"
+        )
     if mcap_dir is not None:
         Path(mcap_dir).mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any] | None] = [None] * len(runs)
@@ -145,19 +172,28 @@ def run_sweep(runs: Sequence[Run], *, workers: int = 1, backend: str = "local", 
                 report(futs[fut], fut.result())
     else:
         try:
-            from dask.distributed import Client, LocalCluster, as_completed as dask_completed
+            from dask.distributed import Client, LocalCluster
+            from dask.distributed import as_completed as dask_completed
         except ImportError:
-            raise ScenarioError("sweep backend 'dask' needs dask[distributed]: pip install 'abs-mj[dask]'") from None
+            raise ScenarioError(
+                "sweep backend 'dask' needs dask[distributed]: pip install 'abs-mj[dask]'"
+            ) from None
         cluster = None
         if scheduler:
             try:
                 client = Client(scheduler, timeout=10)
             except (OSError, TimeoutError) as exc:
-                raise ScenarioError(f"--scheduler: no Dask scheduler answers at {scheduler!r} "
-                                    f"within 10 s ({type(exc).__name__}: {exc})") from None
+                raise ScenarioError(
+                    f"--scheduler: no Dask scheduler answers at {scheduler!r} "
+                    f"within 10 s ({type(exc).__name__}: {exc})"
+                ) from None
         else:
-            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
+            cluster = LocalCluster(
+                n_workers=max(1, workers),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+            )
             client = Client(cluster)
         try:
             futs = client.map(run_one, list(runs), [mcap_dir] * len(runs), pure=False)
@@ -178,8 +214,16 @@ def write_table(rows: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
     if path.suffix == ".jsonl":
         with path.open("w") as fh:
             for r in rows:
-                fh.write(json.dumps({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                                     for k, v in r.items()}, sort_keys=True) + "\n")
+                fh.write(
+                    json.dumps(
+                        {
+                            k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                            for k, v in r.items()
+                        },
+                        sort_keys=True,
+                    )
+                    + "\n"
+                )
         return path
     cols: list[str] = []
     for r in rows:
@@ -206,12 +250,20 @@ def read_table(path: str | Path) -> list[dict[str, Any]]:
     return rows
 
 
-def plot_table(rows: Sequence[Mapping[str, Any]], *, x: str, y: str = "stopping_distance_m",
-               group: str = "controller", path: str | Path) -> Path:
+def plot_table(
+    rows: Sequence[Mapping[str, Any]],
+    *,
+    x: str,
+    y: str = "stopping_distance_m",
+    group: str = "controller",
+    path: str | Path,
+) -> Path:
     """A line per group of y against x (e.g. stopping distance vs a friction ratio per controller)."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, ax = plt.subplots(figsize=(7, 4.5))
     groups: dict[str, list[tuple[float, float]]] = {}
     for r in rows:
@@ -236,6 +288,7 @@ def plot_table(rows: Sequence[Mapping[str, Any]], *, x: str, y: str = "stopping_
 
 def text_progress(stream=sys.stderr) -> Callable[[int, int, dict[str, Any]], None]:
     """A one-line progress bar for terminals (no dependency)."""
+
     def show(done: int, total: int, row: dict[str, Any]) -> None:
         width = 30
         filled = int(width * done / max(total, 1))
@@ -244,13 +297,16 @@ def text_progress(stream=sys.stderr) -> Callable[[int, int, dict[str, Any]], Non
         if done == total:
             stream.write("\n")
         stream.flush()
+
     return show
 
 
 def parse_param(text: str) -> tuple[str, list[Any]]:
     """``vehicle.initial_speed_kmh=50,80,100`` -> ("vehicle.initial_speed_kmh", [50.0, 80.0, 100.0])."""
     if "=" not in text:
-        raise ScenarioError(f"sweep --param {text!r}: expected FIELD=V1,V2,... (e.g. vehicle.initial_speed_kmh=50,100)")
+        raise ScenarioError(
+            f"sweep --param {text!r}: expected FIELD=V1,V2,... (e.g. vehicle.initial_speed_kmh=50,100)"
+        )
     key, values = text.split("=", 1)
     out: list[Any] = []
     for v in values.split(","):
@@ -262,7 +318,9 @@ def parse_param(text: str) -> tuple[str, list[Any]]:
     return key.strip(), out
 
 
-def runs_from_args(*, scenarios: Iterable[str], controllers: Iterable[str], params: Iterable[str]) -> list[Run]:
+def runs_from_args(
+    *, scenarios: Iterable[str], controllers: Iterable[str], params: Iterable[str]
+) -> list[Run]:
     grid_params = dict(parse_param(p) for p in params)
     ctrls: list[str | None] = list(controllers) or [None]
     return grid(scenarios=list(scenarios), controllers=ctrls, params=grid_params)

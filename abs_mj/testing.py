@@ -24,6 +24,7 @@ import pytest
 
 def _scenario(name_or_path: Any, **sections: Any):
     from abs_mj import scenarios
+
     sc = scenarios.load(name_or_path)
     return sc.replace(**sections) if sections else sc
 
@@ -37,8 +38,13 @@ def abs_scenario():
 def abs_run():
     from abs_mj.sim import Simulation
 
-    def run(name_or_path: Any, *, controller: str | None = None, params: dict[str, Any] | None = None,
-            **sections: Any):
+    def run(
+        name_or_path: Any,
+        *,
+        controller: str | None = None,
+        params: dict[str, Any] | None = None,
+        **sections: Any,
+    ):
         if controller is not None:
             sections["controller"] = {"name": controller, "params": dict(params or {})}
         result = Simulation(_scenario(name_or_path, **sections)).run()
@@ -52,5 +58,7 @@ def abs_run():
 @pytest.fixture
 def abs_car():
     import mujoco
+
     from abs_mj.plant import model_path
+
     return mujoco.MjModel.from_xml_path(str(model_path("car")))

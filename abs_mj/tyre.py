@@ -48,9 +48,10 @@ Equation reconstruction notes (the seed PDFs' text has garbled equations)
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import MISSING, dataclass, fields, replace
 from types import MappingProxyType
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 from abs_mj.errors import ParameterError
 
@@ -115,11 +116,9 @@ def _real(
 
 
 def _name(obj: object) -> None:
-    value = getattr(obj, "name")
+    value = obj.name
     if not isinstance(value, str) or not value:
-        raise ParameterError(
-            f"{type(obj).__name__}.name must be a non-empty string, got {value!r}"
-        )
+        raise ParameterError(f"{type(obj).__name__}.name must be a non-empty string, got {value!r}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -278,9 +277,7 @@ SURFACES: Mapping[str, Burckhardt] = MappingProxyType(
 
 
 def _unknown_surface(name: object, table: Mapping[str, Any]) -> ParameterError:
-    return ParameterError(
-        f"surface {name!r} is unknown; allowed: {', '.join(sorted(table))}"
-    )
+    return ParameterError(f"surface {name!r} is unknown; allowed: {', '.join(sorted(table))}")
 
 
 def surface(name: str, *, c4: float = 0.0, c5: float = 0.0) -> Burckhardt:
@@ -380,7 +377,7 @@ class YiLogLinear(FrictionModel):
         _name(self)
 
     @classmethod
-    def from_theta(cls, theta: Sequence[float], *, name: str = "yi_loglinear") -> "YiLogLinear":
+    def from_theta(cls, theta: Sequence[float], *, name: str = "yi_loglinear") -> YiLogLinear:
         """Build from the eq. (9) vector theta = (ln p1, p2, p3, p4[, p5])."""
         th = _theta(theta, "theta")
         return cls(p1=math.exp(th[0]), p2=th[1], p3=th[2], p4=th[3], p5=th[4], name=name)
@@ -448,10 +445,14 @@ def yi_peak(
     estimate), 4 elements (p5 = 0) or 5.  Returns (s_m [-], mu_m [-]).
     """
     th1, p2, p3, p4, p5 = _theta(theta, "theta")
-    if isinstance(slip_limit, bool) or not isinstance(slip_limit, (int, float)) or not (
-        0.0 < slip_limit <= 1.0
+    if (
+        isinstance(slip_limit, bool)
+        or not isinstance(slip_limit, (int, float))
+        or not (0.0 < slip_limit <= 1.0)
     ):
-        raise ParameterError(f"slip_limit = {slip_limit!r} is out of range; allowed: 0 < slip_limit <= 1")
+        raise ParameterError(
+            f"slip_limit = {slip_limit!r} is out of range; allowed: 0 < slip_limit <= 1"
+        )
 
     def h(s: float) -> float:
         # Yi eq. (12) as s * d(ln mu)/ds = p4 - p2 s + p3 s (ln s + 1)
@@ -544,11 +545,21 @@ def fit_yi_loglinear(
             f"slip_min = {slip_min!r}, slip_max = {slip_max!r} are out of range; "
             "allowed: 0 < slip_min < slip_max <= 1"
         )
-    if isinstance(speeds_mps, (str, bytes)) or not isinstance(speeds_mps, Sequence) or not speeds_mps:
-        raise ParameterError(f"speeds_mps must be a non-empty sequence of speeds [m/s], got {speeds_mps!r}")
+    if (
+        isinstance(speeds_mps, (str, bytes))
+        or not isinstance(speeds_mps, Sequence)
+        or not speeds_mps
+    ):
+        raise ParameterError(
+            f"speeds_mps must be a non-empty sequence of speeds [m/s], got {speeds_mps!r}"
+        )
     speeds = []
     for v in speeds_mps:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+        if (
+            isinstance(v, bool)
+            or not isinstance(v, (int, float))
+            or not (math.isfinite(v) and v >= 0)
+        ):
             raise ParameterError(f"speeds_mps must hold finite speeds >= 0 [m/s], got {v!r}")
         speeds.append(float(v))
     fit_p5 = len(set(speeds)) >= 2 and p5 is None
@@ -643,7 +654,7 @@ class MagicFormula(FrictionModel):
                 )
 
     @classmethod
-    def for_surface(cls, name: str, **overrides: Any) -> "MagicFormula":
+    def for_surface(cls, name: str, **overrides: Any) -> MagicFormula:
         """Magic formula preset for a surface in :data:`MF_SURFACES`, fields overridable."""
         if not isinstance(name, str) or name not in MF_SURFACES:
             raise _unknown_surface(name, MF_SURFACES)

@@ -65,9 +65,18 @@ class TyreParams:
     """t_p [m]: aligning moment Mz = -t_p Fy."""
 
     def __post_init__(self) -> None:
-        check_fields(self, section="tyre", positive=(
-            "unloaded_radius_m", "vertical_stiffness_n_per_m", "relaxation_long_m", "relaxation_lat_m",
-            "low_speed_mps", "rolling_resistance_omega_radps"))
+        check_fields(
+            self,
+            section="tyre",
+            positive=(
+                "unloaded_radius_m",
+                "vertical_stiffness_n_per_m",
+                "relaxation_long_m",
+                "relaxation_lat_m",
+                "low_speed_mps",
+                "rolling_resistance_omega_radps",
+            ),
+        )
 
 
 @dataclass(frozen=True)
@@ -82,7 +91,7 @@ class SurfaceConstants:
     """mu_peak / slip_stiffness: slip at which the linearised curve reaches the peak."""
 
     @classmethod
-    def of(cls, model: FrictionModel) -> "SurfaceConstants":
+    def of(cls, model: FrictionModel) -> SurfaceConstants:
         slope = float(initial_slope(model))
         _, mu_p = peak(model)
         lin = min(1.0, mu_p / slope) if slope > 0.0 else 1.0
@@ -93,12 +102,24 @@ def vertical_force(p: TyreParams, *, penetration_m: float, penetration_rate_mps:
     """Radial tyre force Fz [N] (>= 0): spring k_t pen plus damper c_t pen_rate; 0 off the ground."""
     if penetration_m <= 0.0:
         return 0.0
-    fz = p.vertical_stiffness_n_per_m * penetration_m + p.vertical_damping_ns_per_m * penetration_rate_mps
+    fz = (
+        p.vertical_stiffness_n_per_m * penetration_m
+        + p.vertical_damping_ns_per_m * penetration_rate_mps
+    )
     return fz if fz > 0.0 else 0.0
 
 
-def slip_step(p: TyreParams, *, vx_mps: float, vy_mps: float, omega_radps: float, radius_m: float,
-              u_m: float, w_m: float, dt_s: float) -> tuple[float, float]:
+def slip_step(
+    p: TyreParams,
+    *,
+    vx_mps: float,
+    vy_mps: float,
+    omega_radps: float,
+    radius_m: float,
+    u_m: float,
+    w_m: float,
+    dt_s: float,
+) -> tuple[float, float]:
     """Advance the contact-patch deflections (u, w) [m] by one step (implicit Euler, Pacejka 7.2).
 
     du/dt = (v_x - omega R) - (V / sigma_x) u;  dw/dt = v_y - (V / sigma_y) w, V >= V_low.
@@ -123,9 +144,18 @@ def slip_limit(p: TyreParams, surface: SurfaceConstants, *, speed_mps: float) ->
     return surface.linear_slip + (1.0 - surface.linear_slip) * blend
 
 
-def horizontal_forces(p: TyreParams, surface: SurfaceConstants, *, vx_mps: float, vy_mps: float,
-                      omega_radps: float, radius_m: float, load_n: float, u_m: float, w_m: float
-                      ) -> tuple[float, float, float, float, float, float]:
+def horizontal_forces(
+    p: TyreParams,
+    surface: SurfaceConstants,
+    *,
+    vx_mps: float,
+    vy_mps: float,
+    omega_radps: float,
+    radius_m: float,
+    load_n: float,
+    u_m: float,
+    w_m: float,
+) -> tuple[float, float, float, float, float, float]:
     """Tyre forces in the wheel's road frame.
 
     Returns (fx_n, fy_n, slip_x, slip_y, u_m, w_m): forces on the wheel along its heading and to
@@ -146,8 +176,14 @@ def horizontal_forces(p: TyreParams, surface: SurfaceConstants, *, vx_mps: float
         w_m = sy * p.relaxation_lat_m
     if load_n <= 0.0:
         return 0.0, 0.0, sx, sy, u_m, w_m
-    mu_x, mu_y = combined_mu(surface.model, slip_x=sx, slip_y=sy, speed_mps=speed, load_n=load_n,
-                             lateral_factor=p.lateral_factor)
+    mu_x, mu_y = combined_mu(
+        surface.model,
+        slip_x=sx,
+        slip_y=sy,
+        speed_mps=speed,
+        load_n=load_n,
+        lateral_factor=p.lateral_factor,
+    )
     fx = -mu_x * load_n
     fy = -mu_y * load_n
     if speed < p.low_speed_mps:
@@ -163,9 +199,16 @@ def horizontal_forces(p: TyreParams, surface: SurfaceConstants, *, vx_mps: float
     return fx, fy, sx, sy, u_m, w_m
 
 
-def rolling_resistance_moment(p: TyreParams, *, load_n: float, omega_radps: float, radius_m: float) -> float:
+def rolling_resistance_moment(
+    p: TyreParams, *, load_n: float, omega_radps: float, radius_m: float
+) -> float:
     """Moment about the axle [N m] opposing spin: -f_r Fz R tanh(omega / omega_0)."""
-    return -p.rolling_resistance * load_n * radius_m * math.tanh(omega_radps / p.rolling_resistance_omega_radps)
+    return (
+        -p.rolling_resistance
+        * load_n
+        * radius_m
+        * math.tanh(omega_radps / p.rolling_resistance_omega_radps)
+    )
 
 
 @dataclass(frozen=True)

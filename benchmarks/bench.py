@@ -52,14 +52,17 @@ PRESSURE_PA = 40e5  # constant wheel-cylinder pressure of layer (2)
 
 def scenario_for(model: str, seconds: float) -> Scenario:
     """A stop that does not end within ``seconds``: 100 km/h on wet asphalt at 40 bar, no ABS."""
-    return Scenario.from_mapping({
-        "name": f"bench_{model}",
-        "vehicle": {"model": model, "initial_speed_kmh": 100.0},
-        "road": {"friction": {"type": "uniform", "surface": "wet_asphalt"}},
-        "controller": {"name": "fixed_pressure", "params": {"pressure_bar": PRESSURE_PA / 1e5}},
-        "driver": {"brake_onset_s": 0.0},
-        "sim": {"max_time_s": seconds, "settle_s": 0.5},
-    }, source="benchmarks/bench.py")
+    return Scenario.from_mapping(
+        {
+            "name": f"bench_{model}",
+            "vehicle": {"model": model, "initial_speed_kmh": 100.0},
+            "road": {"friction": {"type": "uniform", "surface": "wet_asphalt"}},
+            "controller": {"name": "fixed_pressure", "params": {"pressure_bar": PRESSURE_PA / 1e5}},
+            "driver": {"brake_onset_s": 0.0},
+            "sim": {"max_time_s": seconds, "settle_s": 0.5},
+        },
+        source="benchmarks/bench.py",
+    )
 
 
 def make_sim(scenario: Scenario, plant_cls: type) -> sim_mod.Simulation:
@@ -164,10 +167,16 @@ def bare_stages(sim, state, torques, n_steps) -> tuple[dict[str, float], float, 
     for _ in range(n_steps):
         mujoco.mj_step(m, d)
     T = mujoco.mjtTimer
-    stages = {"position: kinematics": T.mjTIMER_POS_KINEMATICS, "position: inertia (CRB)": T.mjTIMER_POS_INERTIA,
-              "position: make constraints": T.mjTIMER_POS_MAKE, "position: project constraints": T.mjTIMER_POS_PROJECT,
-              "velocity": T.mjTIMER_VELOCITY, "actuation": T.mjTIMER_ACTUATION,
-              "constraint solver": T.mjTIMER_CONSTRAINT, "integration (advance)": T.mjTIMER_ADVANCE}
+    stages = {
+        "position: kinematics": T.mjTIMER_POS_KINEMATICS,
+        "position: inertia (CRB)": T.mjTIMER_POS_INERTIA,
+        "position: make constraints": T.mjTIMER_POS_MAKE,
+        "position: project constraints": T.mjTIMER_POS_PROJECT,
+        "velocity": T.mjTIMER_VELOCITY,
+        "actuation": T.mjTIMER_ACTUATION,
+        "constraint solver": T.mjTIMER_CONSTRAINT,
+        "integration (advance)": T.mjTIMER_ADVANCE,
+    }
     out = {name: d.timer[int(t)].duration / n_steps * 1e6 for name, t in stages.items()}
     step = d.timer[int(T.mjTIMER_STEP)].duration / n_steps * 1e6
     named = sum(out.values())
@@ -180,6 +189,7 @@ def time_plant_c_loop(sim, state, n_steps, repeat) -> float:
     stepped from C (NativePlant.quiet_steps, what the run loop uses between its instants): the
     plant's own cost with no Python per step. inf when that path is unavailable."""
     from abs_mj.brakes import PressureDemand
+
     plant, brakes = sim.plant, sim.brakes
     if not (is_native(plant) and brakes.is_native):
         return math.inf
@@ -233,6 +243,7 @@ def time_can_mcap(seconds: float, repeat: int, tmpdir: str) -> tuple[float, floa
     simulated seconds), best of repeat."""
     from abs_mj import scenarios
     from abs_mj.log import McapLogger
+
     base = scenarios.load("split_mu_100_can").replace(sim={"max_time_s": seconds})
     direct = base.replace(can={"enabled": False})
     make = {"can+mcap": (base, True), "can": (base, False), "direct+mcap": (direct, True)}
@@ -278,12 +289,19 @@ def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
     from mcap.reader import make_reader
     from mcap.writer import CompressionType
 
-    from abs_mj.log.writer import DEFAULT_CHUNK_SIZE, ZSTD_LEVEL, _ChunkedWriter  # as the run writes
     from abs_mj.can_bridge.bus import Frame, new_channel_name
+    from abs_mj.log.writer import (  # as the run writes
+        DEFAULT_CHUNK_SIZE,
+        ZSTD_LEVEL,
+        _ChunkedWriter,
+    )
 
     with open(log_path, "rb") as f:
         reader = make_reader(f)
-        msgs = [(c.topic, c.id, m.log_time, bytes(m.data)) for _, c, m in reader.iter_messages(log_time_order=False)]
+        msgs = [
+            (c.topic, c.id, m.log_time, bytes(m.data))
+            for _, c, m in reader.iter_messages(log_time_order=False)
+        ]
         summary = reader.get_summary()
     channels = summary.channels if summary is not None else {}
     # CAN: the frames of each instant, sent from the bus that sent them in the run
@@ -292,8 +310,12 @@ def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
         if topic != "/can":
             continue
         fr = json.loads(data)
-        instants.setdefault(t_ns, []).append((fr["direction"] == "tx", Frame.standard(
-            fr["arbitration_id"], bytes(fr["data"]), fr["t_s"])))  # the run's frames, cheap to copy
+        instants.setdefault(t_ns, []).append(
+            (
+                fr["direction"] == "tx",
+                Frame.standard(fr["arbitration_id"], bytes(fr["data"]), fr["t_s"]),
+            )
+        )  # the run's frames, cheap to copy
     n_frames = sum(len(v) for v in instants.values())
 
     def python_can() -> tuple[float, int]:
@@ -316,8 +338,12 @@ def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
                 bus.shutdown()
 
     def mcap_bytes() -> float:
-        w = _ChunkedWriter(io.BytesIO(), chunk_size=DEFAULT_CHUNK_SIZE, compression=CompressionType.ZSTD,
-                           zstd_level=ZSTD_LEVEL)
+        w = _ChunkedWriter(
+            io.BytesIO(),
+            chunk_size=DEFAULT_CHUNK_SIZE,
+            compression=CompressionType.ZSTD,
+            zstd_level=ZSTD_LEVEL,
+        )
         w.start(profile="", library="bench")
         sid = w.register_schema(name="s", encoding="jsonschema", data=b"{}")
         for cid in sorted(channels):
@@ -333,6 +359,7 @@ def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
         """For comparison, not a python-can bus: the same deliveries through one deque per bus
         (one frame copy per receiver, no threads, locks or filters)."""
         from collections import deque
+
         qs = [deque() for _ in range(5)]  # 0: the plant side, which hears its own frames
         t0 = time.perf_counter()
         for frames in instants.values():
@@ -347,7 +374,7 @@ def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
         return time.perf_counter() - t0
 
     per_msg: list[list[float]] = []
-    for topic, _, _, data in msgs:
+    for _topic, _, _, data in msgs:
         if data[:1] == b"{":
             nums: list[float] = []
             _numbers(json.loads(data), nums)
@@ -363,6 +390,7 @@ def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
         """For comparison: the same floats packed as little-endian doubles, a message at a time (what
         a binary encoding such as CDR would cost instead of JSON text)."""
         import struct
+
         packs = [(struct.Struct(f"<{len(nums)}d").pack, nums) for nums in per_msg]
         t0 = time.perf_counter()
         for pack, nums in packs:
@@ -370,18 +398,27 @@ def library_floors(log_path: Path, repeat: int) -> dict[str, float | int]:
         return time.perf_counter() - t0
 
     best_can, deliveries = min(python_can() for _ in range(repeat))
-    return {"python_can_s": best_can, "plain_queues_s": min(plain_queues() for _ in range(repeat)),
-            "mcap_write_s": min(mcap_bytes() for _ in range(repeat)),
-            "float_text_s": min(float_text() for _ in range(repeat)),
-            "float_binary_s": min(float_binary() for _ in range(repeat)), "frames": n_frames,
-            "deliveries": deliveries, "messages": len(msgs), "floats": len(floats)}
+    return {
+        "python_can_s": best_can,
+        "plain_queues_s": min(plain_queues() for _ in range(repeat)),
+        "mcap_write_s": min(mcap_bytes() for _ in range(repeat)),
+        "float_text_s": min(float_text() for _ in range(repeat)),
+        "float_binary_s": min(float_binary() for _ in range(repeat)),
+        "frames": n_frames,
+        "deliveries": deliveries,
+        "messages": len(msgs),
+        "floats": len(floats),
+    }
 
 
 def sweep_throughput(workers: int, n_runs: int) -> float:
     """Runs per minute of a sweep of full-car ABS stops (stop_100_dry_asphalt_abs at 8 speeds)."""
     from abs_mj import sweep
+
     speeds = [60.0 + 5.0 * i for i in range(n_runs)]
-    runs = sweep.grid(scenarios=["stop_100_dry_asphalt_abs"], params={"vehicle.initial_speed_kmh": speeds})
+    runs = sweep.grid(
+        scenarios=["stop_100_dry_asphalt_abs"], params={"vehicle.initial_speed_kmh": speeds}
+    )
     t0 = time.perf_counter()
     rows = sweep.run_sweep(runs, workers=workers)
     wall = time.perf_counter() - t0
@@ -393,8 +430,10 @@ def sweep_throughput(workers: int, n_runs: int) -> float:
 
 def row(label: str, wall: float, sim_s: float, dt: float, bare: float) -> str:
     steps = sim_s / dt
-    return (f"{label:<44s} {wall / sim_s * 1e3:10.1f} {steps / wall:12,.0f} {sim_s / wall:8.2f} "
-            f"{wall / bare:8.2f} {wall / steps * 1e6:9.2f}")
+    return (
+        f"{label:<44s} {wall / sim_s * 1e3:10.1f} {steps / wall:12,.0f} {sim_s / wall:8.2f} "
+        f"{wall / bare:8.2f} {wall / steps * 1e6:9.2f}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -402,11 +441,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--model", default="car", choices=("car", "quarter_rigid", "quarter_mauer"))
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per measurement")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many")
-    ap.add_argument("--sweep-runs", type=int, default=8, help="runs per sweep-throughput measurement (0: skip)")
+    ap.add_argument(
+        "--sweep-runs", type=int, default=8, help="runs per sweep-throughput measurement (0: skip)"
+    )
     args = ap.parse_args(argv)
     warnings.simplefilter("always")
     if native.load() is None:
-        print(f"WARNING: native path unavailable ({native.unavailable_reason()}); 'native' rows run Python")
+        print(
+            f"WARNING: native path unavailable ({native.unavailable_reason()}); 'native' rows run Python"
+        )
 
     scenario = scenario_for(args.model, args.seconds)
     py_sim = make_sim(scenario, Plant)
@@ -432,19 +475,32 @@ def main(argv: list[str] | None = None) -> int:
         wall, full_c_s, full_nat = time_full(scenario, NativePlant, 1)
         full_c = min(full_c, wall)
 
-    print(f"abs-mj layer costs: model {args.model!r}, dt {dt * 1e3:g} ms, {n_steps} steps "
-          f"({sim_s:g} s simulated), best of {args.repeat}; MuJoCo {mujoco.__version__}, "
-          f"Python {sys.version.split()[0]}, native {'yes' if is_native(c_sim.plant) else 'NO'}")
-    print(f"{'layer':<44s} {'ms/sim s':>10s} {'steps/s':>12s} {'RTF':>8s} {'x bare':>8s} {'us/step':>9s}")
+    print(
+        f"abs-mj layer costs: model {args.model!r}, dt {dt * 1e3:g} ms, {n_steps} steps "
+        f"({sim_s:g} s simulated), best of {args.repeat}; MuJoCo {mujoco.__version__}, "
+        f"Python {sys.version.split()[0]}, native {'yes' if is_native(c_sim.plant) else 'NO'}"
+    )
+    print(
+        f"{'layer':<44s} {'ms/sim s':>10s} {'steps/s':>12s} {'RTF':>8s} {'x bare':>8s} {'us/step':>9s}"
+    )
     print(row("(1) bare mj_step", bare, sim_s, dt, bare))
     print(row("(2) plant alone, Python (Plant.step)", plant_py, sim_s, dt, bare))
     print(row("(2) plant alone, native (NativePlant.step)", plant_c, sim_s, dt, bare))
     if math.isfinite(plant_loop):
         print(row("    (2c) + brake hydraulics, stepped from C", plant_loop, sim_s, dt, bare))
     print(row("(3) full run, Python plant (Simulation.run)", full_py, full_py_s, dt, bare))
-    print(row(f"(3) full run, native plant{'' if full_nat else ' [FELL BACK]'}", full_c, full_c_s, dt, bare))
+    print(
+        row(
+            f"(3) full run, native plant{'' if full_nat else ' [FELL BACK]'}",
+            full_c,
+            full_c_s,
+            dt,
+            bare,
+        )
+    )
     if args.model == "car":
         import tempfile
+
         with tempfile.TemporaryDirectory() as tmp:
             w_all, w_can, w_mcap, s4 = time_can_mcap(args.seconds, args.repeat, tmp)
             floors = library_floors(Path(tmp) / "can+mcap-0.mcap", args.repeat)
@@ -455,77 +511,131 @@ def main(argv: list[str] | None = None) -> int:
         per = 1e3 / s4  # seconds of the (4) run -> ms per simulated second
         phys = (plant_loop if math.isfinite(plant_loop) else plant_c) / sim_s * 1e3
         parts = [
-            ("physics: plant + brake hydraulics, (2c)" if math.isfinite(plant_loop)
-             else f"physics: plant, (2){'' if is_native(c_sim.plant) else ' [Python: no native path]'}", phys),
-            (f"python-can virtual bus: {floors['frames'] / s4:,.0f} frames, "
-             f"{floors['deliveries'] / s4:,.0f} receptions", floors["python_can_s"] * per),
-            (f"MCAP writer, ready bytes: {floors['messages'] / s4:,.0f} messages", floors["mcap_write_s"] * per),
-            (f"float -> JSON text: {floors['floats'] / s4:,.0f} floats (repr)", floors["float_text_s"] * per),
+            (
+                "physics: plant + brake hydraulics, (2c)"
+                if math.isfinite(plant_loop)
+                else f"physics: plant, (2){'' if is_native(c_sim.plant) else ' [Python: no native path]'}",
+                phys,
+            ),
+            (
+                f"python-can virtual bus: {floors['frames'] / s4:,.0f} frames, "
+                f"{floors['deliveries'] / s4:,.0f} receptions",
+                floors["python_can_s"] * per,
+            ),
+            (
+                f"MCAP writer, ready bytes: {floors['messages'] / s4:,.0f} messages",
+                floors["mcap_write_s"] * per,
+            ),
+            (
+                f"float -> JSON text: {floors['floats'] / s4:,.0f} floats (repr)",
+                floors["float_text_s"] * per,
+            ),
         ]
         total = sum(v for _, v in parts)
         print()
-        print("(4) against 20x real time (50 ms per simulated second): its own traffic per simulated second "
-              "in the libraries alone, none of abs-mj's work (encode, checks, nodes, controllers, recorder):")
+        print(
+            "(4) against 20x real time (50 ms per simulated second): its own traffic per simulated second "
+            "in the libraries alone, none of abs-mj's work (encode, checks, nodes, controllers, recorder):"
+        )
         for name, v in parts:
             print(f"  {name:<60s} {v:7.1f} ms")
-        print(f"  {'sum of these floors':<60s} {total:7.1f} ms   (at best {1e3 / total:.1f}x real time)")
+        print(
+            f"  {'sum of these floors':<60s} {total:7.1f} ms   (at best {1e3 / total:.1f}x real time)"
+        )
         print(f"  {'measured (4)':<60s} {w_all * per:7.1f} ms   ({s4 / w_all:.1f}x real time)")
-        print("  for comparison, what the two largest floors would be without python-can's virtual bus "
-              "and without JSON text:")
-        print(f"  {'the same receptions through a plain deque per bus':<60s} "
-              f"{floors['plain_queues_s'] * per:7.1f} ms")
-        print(f"  {'the same floats packed binary (struct, per message)':<60s} "
-              f"{floors['float_binary_s'] * per:7.1f} ms")
+        print(
+            "  for comparison, what the two largest floors would be without python-can's virtual bus "
+            "and without JSON text:"
+        )
+        print(
+            f"  {'the same receptions through a plain deque per bus':<60s} "
+            f"{floors['plain_queues_s'] * per:7.1f} ms"
+        )
+        print(
+            f"  {'the same floats packed binary (struct, per message)':<60s} "
+            f"{floors['float_binary_s'] * per:7.1f} ms"
+        )
 
     # -- the floor: where bare mj_step's time goes ------------------------------------------------
     stages, step_us, nefc = bare_stages(py_sim, py_state, torques, n_steps)
     _, step0_us, _ = bare_stages(py_sim, py_state, [0.0] * len(torques), n_steps)
     print()
-    print(f"where (1) goes, MuJoCo's own stage timers ({nefc} constraint rows: the brakes' dry friction):")
+    print(
+        f"where (1) goes, MuJoCo's own stage timers ({nefc} constraint rows: the brakes' dry friction):"
+    )
     for name, us in stages.items():
         print(f"  {name:<38s} {us:9.2f} us/step")
     print(f"  {'whole mj_step (timed by MuJoCo)':<38s} {step_us:9.2f} us/step")
-    print(f"  {'the same with the brakes released':<38s} {step0_us:9.2f} us/step   "
-          f"(no friction-loss rows; real-time factor {1e6 / step0_us * dt:.0f})")
+    print(
+        f"  {'the same with the brakes released':<38s} {step0_us:9.2f} us/step   "
+        f"(no friction-loss rows; real-time factor {1e6 / step0_us * dt:.0f})"
+    )
 
     # -- one tyre-force evaluation ----------------------------------------------------------------
     p = py_sim.plant
     sc = p.surface_consts[0]
     tp = p.tyre
-    kw = dict(vx_mps=25.0, vy_mps=0.3, omega_radps=70.0, radius_m=0.305, load_n=4000.0,
-              u_m=0.02 * tp.relaxation_long_m, w_m=0.01 * tp.relaxation_lat_m)
+    kw = dict(
+        vx_mps=25.0,
+        vy_mps=0.3,
+        omega_radps=70.0,
+        radius_m=0.305,
+        load_n=4000.0,
+        u_m=0.02 * tp.relaxation_long_m,
+        w_m=0.01 * tp.relaxation_lat_m,
+    )
     n = 200_000
-    t_py = min(timeit.repeat(lambda: horizontal_forces(tp, sc, **kw), number=n, repeat=args.repeat)) / n
+    t_py = (
+        min(timeit.repeat(lambda: horizontal_forces(tp, sc, **kw), number=n, repeat=args.repeat))
+        / n
+    )
     print()
-    print(f"one tyre-force evaluation (horizontal_forces, {type(sc.model).__name__}, combined slip):")
+    print(
+        f"one tyre-force evaluation (horizontal_forces, {type(sc.model).__name__}, combined slip):"
+    )
     print(f"  Python horizontal_forces              {t_py * 1e9:9.0f} ns")
     if is_native(c_sim.plant):
         cp = c_sim.plant
         t_c = min(cp.bench_horizontal_forces(0, 2_000_000, **kw) for _ in range(args.repeat))
-        t_ct = min(timeit.repeat(lambda: cp.native_horizontal_forces(0, **kw), number=n // 4,
-                                 repeat=args.repeat)) / (n // 4)
-        print(f"  C horizontal_forces (timed in C)      {t_c * 1e9:9.1f} ns   ({t_py / t_c:,.0f}x faster)")
-        print(f"  C horizontal_forces via ctypes        {t_ct * 1e9:9.0f} ns   (call overhead included)")
+        t_ct = min(
+            timeit.repeat(
+                lambda: cp.native_horizontal_forces(0, **kw), number=n // 4, repeat=args.repeat
+            )
+        ) / (n // 4)
+        print(
+            f"  C horizontal_forces (timed in C)      {t_c * 1e9:9.1f} ns   ({t_py / t_c:,.0f}x faster)"
+        )
+        print(
+            f"  C horizontal_forces via ctypes        {t_ct * 1e9:9.0f} ns   (call overhead included)"
+        )
     # -- one whole plant evaluation (all wheels, road, chassis forces) --------------------------------
     restore(py_sim, py_state)
     mujoco.mj_forward(py_sim.model, py_sim.data)
     m, d = py_sim.model, py_sim.data
     n = 20_000
     t_apply_py = min(timeit.repeat(lambda: p._apply(m, d), number=n, repeat=args.repeat)) / n
-    print(f"one plant evaluation ({len(p.wheels)} wheel(s): kinematics, road, tyres, resistances, chassis):")
+    print(
+        f"one plant evaluation ({len(p.wheels)} wheel(s): kinematics, road, tyres, resistances, chassis):"
+    )
     print(f"  Python Plant._apply                   {t_apply_py * 1e6:9.2f} us")
     if is_native(c_sim.plant):
         restore(c_sim, c_state)
         mujoco.mj_forward(c_sim.model, c_sim.data)  # callback not installed: kinematics only
         t_apply_c = min(c_sim.plant.bench_apply(200_000) for _ in range(args.repeat))
-        print(f"  C plant evaluation (timed in C)       {t_apply_c * 1e6:9.3f} us   "
-              f"({t_apply_py / t_apply_c:,.0f}x faster)")
+        print(
+            f"  C plant evaluation (timed in C)       {t_apply_c * 1e6:9.3f} us   "
+            f"({t_apply_py / t_apply_c:,.0f}x faster)"
+        )
     if args.model == "car" and args.sweep_runs > 0:
         print()
-        print(f"sweep throughput ({args.sweep_runs} full-car ABS stops from 60-{60 + 5 * (args.sweep_runs - 1)} km/h, "
-              f"process pool):")
+        print(
+            f"sweep throughput ({args.sweep_runs} full-car ABS stops from 60-{60 + 5 * (args.sweep_runs - 1)} km/h, "
+            f"process pool):"
+        )
         for workers in (1, 2):
-            print(f"  {workers} worker(s)                           {sweep_throughput(workers, args.sweep_runs):9.1f} runs/min")
+            print(
+                f"  {workers} worker(s)                           {sweep_throughput(workers, args.sweep_runs):9.1f} runs/min"
+            )
     return 0
 
 

@@ -85,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     seconds: Counter = Counter()
 
     import warnings
+
     warnings.simplefilter("ignore")  # the runs' own warnings are no finding here
     if "scenarios" not in args.skip:
         cats = fz.all_scenario_cases(args.seed)
@@ -95,8 +96,12 @@ def main(argv: list[str] | None = None) -> int:
                     tally.add(case, fz.run_scenario_case(case, Path(d)), Path(d))
             seconds[("scenario", cat)] = time.perf_counter() - t0
             k = ("scenario", cat)
-            print(f"  scenario {cat:40s} {tally.inputs[k]:5d} inputs {tally.tracebacks[k]:4d} "
-                  f"tracebacks {seconds[k]:7.1f} s", file=sys.stderr, flush=True)
+            print(
+                f"  scenario {cat:40s} {tally.inputs[k]:5d} inputs {tally.tracebacks[k]:4d} "
+                f"tracebacks {seconds[k]:7.1f} s",
+                file=sys.stderr,
+                flush=True,
+            )
     if "logs" not in args.skip:
         cats = fz.log_cases({p.stem: p for p in good_logs}, args.seed)
         for cat, cases in cats.items():
@@ -106,8 +111,12 @@ def main(argv: list[str] | None = None) -> int:
                     tally.add(case, fz.run_log_case(case, Path(d), good_logs[0]), Path(d))
             seconds[("log", cat)] = time.perf_counter() - t0
             k = ("log", cat)
-            print(f"  log      {cat:40s} {tally.inputs[k]:5d} inputs {tally.tracebacks[k]:4d} "
-                  f"tracebacks {seconds[k]:7.1f} s", file=sys.stderr, flush=True)
+            print(
+                f"  log      {cat:40s} {tally.inputs[k]:5d} inputs {tally.tracebacks[k]:4d} "
+                f"tracebacks {seconds[k]:7.1f} s",
+                file=sys.stderr,
+                flush=True,
+            )
     fstats: dict[str, fz.FrameStats] = {}
     if "frames" not in args.skip:
         for cat, fcs in fz.frame_cases(args.frames, args.seed).items():
@@ -116,28 +125,39 @@ def main(argv: list[str] | None = None) -> int:
             for fc in fcs:
                 fz.run_frame_case(fc, st)
             seconds[("frames", cat)] = time.perf_counter() - t0
-            print(f"  frames   {cat:40s} {st.frames:7d} frames {st.n_exceptions:6d} exceptions "
-                  f"{seconds[('frames', cat)]:7.1f} s", file=sys.stderr, flush=True)
+            print(
+                f"  frames   {cat:40s} {st.frames:7d} frames {st.n_exceptions:6d} exceptions "
+                f"{seconds[('frames', cat)]:7.1f} s",
+                file=sys.stderr,
+                flush=True,
+            )
 
     # -- figures -------------------------------------------------------------------------------
-    print(f"abs-mj input fuzz, seed {args.seed}"
-          + (f", at most {args.per_category} per category" if args.per_category else ""))
+    print(
+        f"abs-mj input fuzz, seed {args.seed}"
+        + (f", at most {args.per_category} per category" if args.per_category else "")
+    )
     print(f"base logs: {', '.join(str(p) for p in good_logs)}")
     for kind in ("scenario", "log"):
         keys = sorted(k for k in tally.inputs if k[0] == kind)
         if not keys:
             continue
-        print(f"\n{kind} inputs by category "
-              "(inputs, command runs, tracebacks, other flags, seconds)")
+        print(
+            f"\n{kind} inputs by category (inputs, command runs, tracebacks, other flags, seconds)"
+        )
         for k in keys:
             nflag = sum(n for (kd, c, _), n in tally.flags.items() if (kd, c) == k)
-            print(f"  {k[1]:45s} {tally.inputs[k]:5d} {tally.runs[k]:5d} {tally.tracebacks[k]:5d} "
-                  f"{nflag:5d} {seconds[k]:7.1f}")
+            print(
+                f"  {k[1]:45s} {tally.inputs[k]:5d} {tally.runs[k]:5d} {tally.tracebacks[k]:5d} "
+                f"{nflag:5d} {seconds[k]:7.1f}"
+            )
         n_in = sum(tally.inputs[k] for k in keys)
         n_tb = sum(tally.tracebacks[k] for k in keys)
         n_bad = sum(1 for k in keys if tally.tracebacks[k])
-        print(f"  {'total':45s} {n_in:5d} {sum(tally.runs[k] for k in keys):5d} {n_tb:5d}"
-              f"   ({n_bad} of {len(keys)} categories with tracebacks)")
+        print(
+            f"  {'total':45s} {n_in:5d} {sum(tally.runs[k] for k in keys):5d} {n_tb:5d}"
+            f"   ({n_bad} of {len(keys)} categories with tracebacks)"
+        )
         codes = sorted((cmd, code, n) for (kd, cmd, code), n in tally.codes.items() if kd == kind)
         print("  exit codes: " + ", ".join(f"{cmd} {code}: {n}" for cmd, code, n in codes))
     n_tb = sum(g["n"] for g in tally.groups.values())
@@ -151,8 +171,10 @@ def main(argv: list[str] | None = None) -> int:
         if g["message"]:
             print(f"         -> {g['message'][:300]!r}")
     if fstats:
-        print("\nframes and time sequences into the nodes "
-              "(frames, calls, exceptions, swallowed by feed)")
+        print(
+            "\nframes and time sequences into the nodes "
+            "(frames, calls, exceptions, swallowed by feed)"
+        )
         tot_f = tot_e = tot_s = 0
         for cat, st in fstats.items():
             sw = sum(st.swallowed.values())
@@ -180,10 +202,12 @@ def main(argv: list[str] | None = None) -> int:
     n_fr = sum(st.frames for st in fstats.values())
     ex_fr = sum(st.n_exceptions for st in fstats.values())
     swallowed = sum(sum(st.swallowed.values()) for st in fstats.values())
-    print(f"\nTOTAL: {n_sc} scenario files: {tb_sc} tracebacks; {n_lg} malformed logs x 4 "
-          f"commands: {tb_lg} tracebacks; {n_fr} frames: {ex_fr} exceptions ({swallowed} swallowed "
-          f"by BusView.feed); {sum(tally.flags.values())} other flags; "
-          f"{time.perf_counter() - t_start:.0f} s")
+    print(
+        f"\nTOTAL: {n_sc} scenario files: {tb_sc} tracebacks; {n_lg} malformed logs x 4 "
+        f"commands: {tb_lg} tracebacks; {n_fr} frames: {ex_fr} exceptions ({swallowed} swallowed "
+        f"by BusView.feed); {sum(tally.flags.values())} other flags; "
+        f"{time.perf_counter() - t_start:.0f} s"
+    )
     return 1 if (tb_sc or tb_lg or ex_fr) else 0
 
 

@@ -60,10 +60,17 @@ def _run(block: Block, csv_dir: Path) -> str:
     args = [a.replace("MATRIX_CSV", str(csv_dir / "matrix.csv")) for a in block.args]
     t0 = time.perf_counter()
     # certify exits 1 when a check fails: that is a result to show, not an error of the generator
-    proc = subprocess.run([sys.executable, "-m", "abs_mj", *args], cwd=ROOT, capture_output=True,
-                          text=True, check=False)
-    print(f"  {block.name}: {time.perf_counter() - t0:.0f} s (exit {proc.returncode})",
-          file=sys.stderr)
+    proc = subprocess.run(
+        [sys.executable, "-m", "abs_mj", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    print(
+        f"  {block.name}: {time.perf_counter() - t0:.0f} s (exit {proc.returncode})",
+        file=sys.stderr,
+    )
     if proc.returncode not in (0, 1) or not proc.stdout.strip():
         raise SystemExit(f"results: `abs-mj {' '.join(args)}` failed:\n{proc.stderr}")
     out = proc.stdout.rstrip("\n")
@@ -73,8 +80,11 @@ def _run(block: Block, csv_dir: Path) -> str:
 
 
 def _pattern(name: str) -> re.Pattern[str]:
-    return re.compile(rf"(<!-- BEGIN generated: {re.escape(name)} -->\n)(?:.*?\n)?"
-                      rf"(<!-- END generated: {re.escape(name)} -->)", re.S)
+    return re.compile(
+        rf"(<!-- BEGIN generated: {re.escape(name)} -->\n)(?:.*?\n)?"
+        rf"(<!-- END generated: {re.escape(name)} -->)",
+        re.S,
+    )
 
 
 def _replace(text: str, name: str, body: str) -> str:
@@ -104,16 +114,20 @@ def main(argv: list[str] | None = None) -> int:
         # the one-core commands two at a time, then those that use both cores on their own
         single = [b for b in chosen if b.workers == 1]
         with ThreadPoolExecutor(max_workers=2) as pool:
-            outputs = dict(zip([b.name for b in single], pool.map(lambda b: _run(b, Path(tmp)),
-                                                                 single)))
+            outputs = dict(
+                zip([b.name for b in single], pool.map(lambda b: _run(b, Path(tmp)), single))
+            )
         for b in chosen:
             if b.workers > 1:
                 outputs[b.name] = _run(b, Path(tmp))
     for b in chosen:
         text = _replace(text, b.name, outputs[b.name])
     RESULTS.write_text(text)
-    print(f"results: {len(chosen)} block(s) of {RESULTS.relative_to(ROOT)} in "
-          f"{time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    print(
+        f"results: {len(chosen)} block(s) of {RESULTS.relative_to(ROOT)} in "
+        f"{time.perf_counter() - t0:.0f} s",
+        file=sys.stderr,
+    )
     return 0
 
 

@@ -24,6 +24,18 @@ from abs_mj.can_bridge.dbc import DBC_PATH, Codec, FaultCode, load_db
 from abs_mj.can_bridge.nodes import ControllerNode, HydraulicUnitNode, SensorNode
 from abs_mj.can_bridge.path import CanControlPath, make_control_path
 
-__all__ = ["DBC_PATH", "CanConfig", "CanControlPath", "Codec", "ControllerNode", "FaultCode",
-           "HydraulicUnitNode", "SensorNode", "load_db", "make_control_path", "open_buses",
-           "open_virtual_channels", "validate"]
+__all__ = [
+    "DBC_PATH",
+    "CanConfig",
+    "CanControlPath",
+    "Codec",
+    "ControllerNode",
+    "FaultCode",
+    "HydraulicUnitNode",
+    "SensorNode",
+    "load_db",
+    "make_control_path",
+    "open_buses",
+    "open_virtual_channels",
+    "validate",
+]

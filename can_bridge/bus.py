@@ -20,6 +20,7 @@ import can
 
 from abs_mj.can_bridge.config import BusSettings
 
+
 class Frame(can.Message):
     """A ``can.Message`` with a cheaper deep copy. python-can's virtual bus deep-copies every frame
     once per receiving bus; ``Message.__deepcopy__`` sends the payload bytearray and the channel
@@ -30,7 +31,7 @@ class Frame(can.Message):
 
     __slots__ = ()
 
-    def __deepcopy__(self, memo: dict[int, Any] | None) -> "Frame":
+    def __deepcopy__(self, memo: dict[int, Any] | None) -> Frame:
         ch = self.channel
         if not (ch is None or isinstance(ch, (str, int))):
             ch = copy.deepcopy(ch, memo)
@@ -45,12 +46,14 @@ class Frame(can.Message):
         f.is_rx = self.is_rx
         f.bitrate_switch = self.bitrate_switch
         f.error_state_indicator = self.error_state_indicator
-        f.data = bytearray() if self.is_remote_frame else bytearray(self.data)  # as Message.__init__
+        f.data = (
+            bytearray() if self.is_remote_frame else bytearray(self.data)
+        )  # as Message.__init__
         f.dlc = len(f.data) if self.dlc is None else self.dlc
         return f
 
     @classmethod
-    def standard(cls, arbitration_id: int, data: bytes, timestamp: float) -> "Frame":
+    def standard(cls, arbitration_id: int, data: bytes, timestamp: float) -> Frame:
         """``Frame(arbitration_id=..., data=data, dlc=len(data), is_extended_id=False,
         timestamp=..., is_rx=False)``, every other field at its default, without the keyword call."""
         f = _new(cls)
@@ -106,12 +109,15 @@ def resolve_config(settings: BusSettings, *, channel: str | None) -> dict[str, A
         if not cfg.get("channel"):
             if channel is None:
                 raise can.CanInterfaceNotImplementedError(
-                    f"interface {interface!r} needs a channel (can.bus.channel or python-can's config)")
+                    f"interface {interface!r} needs a channel (can.bus.channel or python-can's config)"
+                )
             cfg["channel"] = channel
     return cfg
 
 
-def open_bus(config: dict[str, Any], *, role: str, receive_own_messages: bool = False) -> can.BusABC:
+def open_bus(
+    config: dict[str, Any], *, role: str, receive_own_messages: bool = False
+) -> can.BusABC:
     """Open one bus connection with resolved ``config`` (from :func:`resolve_config`)."""
     kw = dict(config)
     if receive_own_messages:

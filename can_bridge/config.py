@@ -79,8 +79,8 @@ from dataclasses import dataclass, field, fields
 from types import MappingProxyType
 from typing import Any
 
-from abs_mj.errors import ParameterError, ScenarioError
 from abs_mj.can_bridge.dbc import WHEEL_KEYS, load_db
+from abs_mj.errors import ParameterError, ScenarioError
 
 INF = math.inf
 
@@ -161,9 +161,18 @@ class FaultSettings:
 
     @property
     def any(self) -> bool:
-        return bool(self.drop_rate or self.burst_rate or self.extra_latency_s or self.jitter_s
-                    or self.checksum_error_rate or self.counter_repeat_rate or self.wrong_length_rate
-                    or self.unknown_id_rate_hz or self.silence or self.sensor)
+        return bool(
+            self.drop_rate
+            or self.burst_rate
+            or self.extra_latency_s
+            or self.jitter_s
+            or self.checksum_error_rate
+            or self.counter_repeat_rate
+            or self.wrong_length_rate
+            or self.unknown_id_rate_hz
+            or self.silence
+            or self.sensor
+        )
 
 
 @dataclass(frozen=True)
@@ -205,32 +214,75 @@ _BOOL = "boolean"
 _STR = "string"
 
 # field -> (kind, allowed): allowed is (lo, hi) for numbers, a tuple of strings, or None
-_BUS = {"interface": (_STR, None), "channel": (_STR, None), "bitrate": (_INT, (1_000, 10_000_000)),
-        "python_can_config": (_BOOL, None), "rx_timeout_s": (_NUM, (0.0, 10.0)), "options": ("table", None)}
-_SENSOR = {"wheel_speed_period_s": (_NUM, (1e-4, 1.0)), "accel_period_s": (_NUM, (1e-4, 1.0)),
-           "latency_s": (_NUM, (0.0, 1.0)), "wheel_speed_noise_kmh": (_NUM, (0.0, 100.0)),
-           "accel_noise_mps2": (_NUM, (0.0, 100.0)), "yaw_rate_noise_dps": (_NUM, (0.0, 1000.0))}
-_HU = {"pressure_period_s": (_NUM, (1e-4, 1.0)), "status_period_s": (_NUM, (1e-4, 10.0)),
-       "latency_s": (_NUM, (0.0, 1.0)), "command_stale_s": (_NUM, (0.0, 10.0)),
-       "command_timeout_s": (_NUM, (1e-4, 10.0))}
-_CTRL = {"latency_s": (_NUM, (0.0, 1.0)), "stale_after_s": (_NUM, (0.0, 10.0)),
-         "wheel_speed_timeout_s": (_NUM, (1e-4, 10.0)), "accel_timeout_s": (_NUM, (1e-4, 10.0)),
-         "pressure_timeout_s": (_NUM, (1e-4, 10.0)), "max_counter_delta": (_INT, (1, 15)),
-         "stuck_samples": (_INT, (2, 10_000)), "stuck_min_decel_mps2": (_NUM, (0.0, 100.0)),
-         "stuck_min_speed_mps": (_NUM, (0.0, 100.0)), "max_wheel_accel_mps2": (_NUM, (1.0, 1e6)),
-         "min_reference_wheels": (_INT, (1, 4))}
-_FAULTS = {"messages": ("list", None), "start_s": (_NUM, (0.0, INF)), "end_s": (_NUM, (0.0, INF)),
-           "drop_rate": (_NUM, (0.0, 1.0)), "burst_rate": (_NUM, (0.0, 1.0)),
-           "burst_frames": (_INT, (1, 100_000)), "extra_latency_s": (_NUM, (0.0, 1.0)),
-           "jitter_s": (_NUM, (0.0, 1.0)), "checksum_error_rate": (_NUM, (0.0, 1.0)),
-           "counter_repeat_rate": (_NUM, (0.0, 1.0)), "wrong_length_rate": (_NUM, (0.0, 1.0)),
-           "unknown_id_rate_hz": (_NUM, (0.0, 10_000.0)), "silence": ("windows", None),
-           "sensor": ("sensor", None)}
-_SENSOR_FAULT = {"mode": (_STR, ("stuck", "dead")), "start_s": (_NUM, (0.0, INF)), "end_s": (_NUM, (0.0, INF))}
-_TOP = {"enabled": (_BOOL, None), "pace_realtime": (_BOOL, None), "log_file": (_STR, None),
-        "fallback_scope": (_STR, ("all", "wheel")), "bus": ("section", None), "sensor": ("section", None),
-        "hydraulic_unit": ("section", None), "controller": ("section", None), "controllers": ("assign", None),
-        "faults": ("section", None)}
+_BUS = {
+    "interface": (_STR, None),
+    "channel": (_STR, None),
+    "bitrate": (_INT, (1_000, 10_000_000)),
+    "python_can_config": (_BOOL, None),
+    "rx_timeout_s": (_NUM, (0.0, 10.0)),
+    "options": ("table", None),
+}
+_SENSOR = {
+    "wheel_speed_period_s": (_NUM, (1e-4, 1.0)),
+    "accel_period_s": (_NUM, (1e-4, 1.0)),
+    "latency_s": (_NUM, (0.0, 1.0)),
+    "wheel_speed_noise_kmh": (_NUM, (0.0, 100.0)),
+    "accel_noise_mps2": (_NUM, (0.0, 100.0)),
+    "yaw_rate_noise_dps": (_NUM, (0.0, 1000.0)),
+}
+_HU = {
+    "pressure_period_s": (_NUM, (1e-4, 1.0)),
+    "status_period_s": (_NUM, (1e-4, 10.0)),
+    "latency_s": (_NUM, (0.0, 1.0)),
+    "command_stale_s": (_NUM, (0.0, 10.0)),
+    "command_timeout_s": (_NUM, (1e-4, 10.0)),
+}
+_CTRL = {
+    "latency_s": (_NUM, (0.0, 1.0)),
+    "stale_after_s": (_NUM, (0.0, 10.0)),
+    "wheel_speed_timeout_s": (_NUM, (1e-4, 10.0)),
+    "accel_timeout_s": (_NUM, (1e-4, 10.0)),
+    "pressure_timeout_s": (_NUM, (1e-4, 10.0)),
+    "max_counter_delta": (_INT, (1, 15)),
+    "stuck_samples": (_INT, (2, 10_000)),
+    "stuck_min_decel_mps2": (_NUM, (0.0, 100.0)),
+    "stuck_min_speed_mps": (_NUM, (0.0, 100.0)),
+    "max_wheel_accel_mps2": (_NUM, (1.0, 1e6)),
+    "min_reference_wheels": (_INT, (1, 4)),
+}
+_FAULTS = {
+    "messages": ("list", None),
+    "start_s": (_NUM, (0.0, INF)),
+    "end_s": (_NUM, (0.0, INF)),
+    "drop_rate": (_NUM, (0.0, 1.0)),
+    "burst_rate": (_NUM, (0.0, 1.0)),
+    "burst_frames": (_INT, (1, 100_000)),
+    "extra_latency_s": (_NUM, (0.0, 1.0)),
+    "jitter_s": (_NUM, (0.0, 1.0)),
+    "checksum_error_rate": (_NUM, (0.0, 1.0)),
+    "counter_repeat_rate": (_NUM, (0.0, 1.0)),
+    "wrong_length_rate": (_NUM, (0.0, 1.0)),
+    "unknown_id_rate_hz": (_NUM, (0.0, 10_000.0)),
+    "silence": ("windows", None),
+    "sensor": ("sensor", None),
+}
+_SENSOR_FAULT = {
+    "mode": (_STR, ("stuck", "dead")),
+    "start_s": (_NUM, (0.0, INF)),
+    "end_s": (_NUM, (0.0, INF)),
+}
+_TOP = {
+    "enabled": (_BOOL, None),
+    "pace_realtime": (_BOOL, None),
+    "log_file": (_STR, None),
+    "fallback_scope": (_STR, ("all", "wheel")),
+    "bus": ("section", None),
+    "sensor": ("section", None),
+    "hydraulic_unit": ("section", None),
+    "controller": ("section", None),
+    "controllers": ("assign", None),
+    "faults": ("section", None),
+}
 
 
 def _is_num(v: Any) -> bool:
@@ -261,7 +313,9 @@ def _scalar(where: str, key: str, value: Any, kind: str, allowed: Any) -> Any:
         if not isinstance(value, str):
             raise ScenarioError(f"{where}.{key}: expected a string, got {value!r}")
         if allowed is not None and value not in allowed:
-            raise ScenarioError(f"{where}.{key}: {value!r} is not allowed; allowed: {list(allowed)}")
+            raise ScenarioError(
+                f"{where}.{key}: {value!r} is not allowed; allowed: {list(allowed)}"
+            )
         return value
     raise AssertionError(kind)
 
@@ -288,10 +342,14 @@ def _bus(where: str, spec: Any) -> BusSettings:
     valid = sorted(can.VALID_INTERFACES)
     if "interface" in kw:
         if kw["interface"] == "" and not kw.get("python_can_config", False):
-            raise ScenarioError(f"{where}.interface: an empty interface needs python_can_config = true; "
-                                f"allowed: {valid}")
+            raise ScenarioError(
+                f"{where}.interface: an empty interface needs python_can_config = true; "
+                f"allowed: {valid}"
+            )
         if kw["interface"] and kw["interface"] not in valid:
-            raise ScenarioError(f"{where}.interface: {kw['interface']!r} is not allowed; allowed: {valid}")
+            raise ScenarioError(
+                f"{where}.interface: {kw['interface']!r} is not allowed; allowed: {valid}"
+            )
     elif kw.get("python_can_config", False):
         kw["interface"] = ""  # let python-can's configuration choose
     if "options" in kw:
@@ -301,10 +359,14 @@ def _bus(where: str, spec: Any) -> BusSettings:
         reserved = {"interface", "channel", "bitrate", "bustype", "preserve_timestamps"}
         for k, v in opts.items():
             if k in reserved:
-                raise ScenarioError(f"{where}.options.{k}: set it as bus.{k} (or not at all); "
-                                    f"options may not contain {sorted(reserved)}")
+                raise ScenarioError(
+                    f"{where}.options.{k}: set it as bus.{k} (or not at all); "
+                    f"options may not contain {sorted(reserved)}"
+                )
             if not isinstance(v, (int, float, str, bool)):
-                raise ScenarioError(f"{where}.options.{k}: expected a number, string or boolean, got {v!r}")
+                raise ScenarioError(
+                    f"{where}.options.{k}: expected a number, string or boolean, got {v!r}"
+                )
         kw["options"] = MappingProxyType(dict(opts))
     return BusSettings(**kw)
 
@@ -320,35 +382,49 @@ def _faults(where: str, spec: Any) -> FaultSettings:
     if "messages" in kw:
         msgs = kw["messages"]
         if not isinstance(msgs, (list, tuple)) or not all(isinstance(m, str) for m in msgs):
-            raise ScenarioError(f"{where}.messages: expected an array of message names, got {msgs!r}")
+            raise ScenarioError(
+                f"{where}.messages: expected an array of message names, got {msgs!r}"
+            )
         for m in msgs:
             if m not in names:
-                raise ScenarioError(f"{where}.messages: {m!r} is not a message of the DBC; allowed: {names}")
+                raise ScenarioError(
+                    f"{where}.messages: {m!r} is not a message of the DBC; allowed: {names}"
+                )
         kw["messages"] = tuple(msgs)
     _window(where, "end_s", kw.get("start_s", 0.0), kw.get("end_s", INF))
     if "silence" in kw:
         wins = kw["silence"]
         ok = isinstance(wins, (list, tuple)) and all(
-            isinstance(w, (list, tuple)) and len(w) == 2 and all(_is_num(x) for x in w) for w in wins)
+            isinstance(w, (list, tuple)) and len(w) == 2 and all(_is_num(x) for x in w)
+            for w in wins
+        )
         if not ok:
-            raise ScenarioError(f"{where}.silence: expected an array of [start_s, end_s] pairs, got {wins!r}")
+            raise ScenarioError(
+                f"{where}.silence: expected an array of [start_s, end_s] pairs, got {wins!r}"
+            )
         out = []
         for i, (a, b) in enumerate(wins):
             a, b = float(a), float(b)
             if not (0.0 <= a < b) or math.isnan(b):
-                raise ScenarioError(f"{where}.silence[{i}]: {[a, b]!r} is out of range; allowed: "
-                                    f"0 <= start_s < end_s")
+                raise ScenarioError(
+                    f"{where}.silence[{i}]: {[a, b]!r} is out of range; allowed: "
+                    f"0 <= start_s < end_s"
+                )
             out.append((a, b))
         kw["silence"] = tuple(out)
     if "sensor" in kw:
         sens = kw["sensor"]
         if not isinstance(sens, Mapping):
-            raise ScenarioError(f"{where}.sensor: expected a table of wheels, e.g. "
-                                f"[can.faults.sensor.fl] mode = \"stuck\"")
+            raise ScenarioError(
+                f"{where}.sensor: expected a table of wheels, e.g. "
+                f'[can.faults.sensor.fl] mode = "stuck"'
+            )
         out_s = []
         for wheel, fs in sens.items():
             if wheel not in WHEEL_KEYS:
-                raise ScenarioError(f"{where}.sensor.{wheel}: unknown wheel; allowed: {list(WHEEL_KEYS)}")
+                raise ScenarioError(
+                    f"{where}.sensor.{wheel}: unknown wheel; allowed: {list(WHEEL_KEYS)}"
+                )
             w = f"{where}.sensor.{wheel}"
             fk = _table(w, fs, _SENSOR_FAULT)
             if "mode" not in fk:
@@ -361,8 +437,9 @@ def _faults(where: str, spec: Any) -> FaultSettings:
 
 def _assignments(where: str, spec: Any) -> tuple[ControllerAssignment, ...]:
     if not isinstance(spec, Mapping):
-        raise ScenarioError(f"{where}: expected a table of wheels, e.g. fl = \"rule_based\"")
+        raise ScenarioError(f'{where}: expected a table of wheels, e.g. fl = "rule_based"')
     from abs_mj import controllers as registry
+
     out = []
     for wheel, value in spec.items():
         w = f"{where}.{wheel}"
@@ -377,20 +454,28 @@ def _assignments(where: str, spec: Any) -> tuple[ControllerAssignment, ...]:
             name = value.get("name")
             params = value.get("params", {})
             if not isinstance(name, str):
-                raise ScenarioError(f"{w}.name: expected a string (a registered controller), got {name!r}")
+                raise ScenarioError(
+                    f"{w}.name: expected a string (a registered controller), got {name!r}"
+                )
             if not isinstance(params, Mapping):
                 raise ScenarioError(f"{w}.params: expected a table, got {params!r}")
         else:
-            raise ScenarioError(f"{w}: expected a controller name or {{name = ..., params = {{...}}}}, "
-                                f"got {value!r}")
+            raise ScenarioError(
+                f"{w}: expected a controller name or {{name = ..., params = {{...}}}}, "
+                f"got {value!r}"
+            )
         try:
             ctrl = registry.make(name, params=params, where=w)
         except ParameterError as exc:
             raise ScenarioError(str(exc)) from None
         if getattr(ctrl, "needs_truth", False):
-            raise ScenarioError(f"{w}.name: {name!r} needs plant truth (needs_truth) and cannot run on "
-                                f"CAN frames; allowed: controllers without needs_truth")
-        out.append(ControllerAssignment(wheel=wheel, name=name, params=MappingProxyType(dict(params))))
+            raise ScenarioError(
+                f"{w}.name: {name!r} needs plant truth (needs_truth) and cannot run on "
+                f"CAN frames; allowed: controllers without needs_truth"
+            )
+        out.append(
+            ControllerAssignment(wheel=wheel, name=name, params=MappingProxyType(dict(params)))
+        )
     return tuple(out)
 
 
@@ -408,9 +493,13 @@ def validate(spec: Mapping[str, Any], *, where: str = "can") -> CanConfig:
     if "sensor" in kw:
         kw["sensor"] = SensorSettings(**_table(f"{where}.sensor", kw["sensor"], _SENSOR))
     if "hydraulic_unit" in kw:
-        kw["hydraulic_unit"] = HydraulicUnitSettings(**_table(f"{where}.hydraulic_unit", kw["hydraulic_unit"], _HU))
+        kw["hydraulic_unit"] = HydraulicUnitSettings(
+            **_table(f"{where}.hydraulic_unit", kw["hydraulic_unit"], _HU)
+        )
     if "controller" in kw:
-        kw["controller"] = ControllerNodeSettings(**_table(f"{where}.controller", kw["controller"], _CTRL))
+        kw["controller"] = ControllerNodeSettings(
+            **_table(f"{where}.controller", kw["controller"], _CTRL)
+        )
     if "controllers" in kw:
         kw["controllers"] = _assignments(f"{where}.controllers", kw["controllers"])
     if "faults" in kw:
@@ -419,12 +508,16 @@ def validate(spec: Mapping[str, Any], *, where: str = "can") -> CanConfig:
     c = cfg.controller
     stale = c.stale_after_s or 1.5 * cfg.sensor.wheel_speed_period_s
     if stale >= c.wheel_speed_timeout_s:
-        raise ScenarioError(f"{where}.controller.stale_after_s: {stale} (0: 1.5 sensor.wheel_speed_period_s) "
-                            f"must be below wheel_speed_timeout_s ({c.wheel_speed_timeout_s})")
+        raise ScenarioError(
+            f"{where}.controller.stale_after_s: {stale} (0: 1.5 sensor.wheel_speed_period_s) "
+            f"must be below wheel_speed_timeout_s ({c.wheel_speed_timeout_s})"
+        )
     h = cfg.hydraulic_unit
     if h.command_stale_s and h.command_stale_s >= h.command_timeout_s:
-        raise ScenarioError(f"{where}.hydraulic_unit.command_stale_s: {h.command_stale_s} must be below "
-                            f"command_timeout_s ({h.command_timeout_s})")
+        raise ScenarioError(
+            f"{where}.hydraulic_unit.command_stale_s: {h.command_stale_s} must be below "
+            f"command_timeout_s ({h.command_timeout_s})"
+        )
     return cfg
 
 

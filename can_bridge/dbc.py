@@ -25,13 +25,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import Any
 
 import cantools
-from cantools.database.conversion import (BaseConversion, IdentityConversion, LinearConversion,
-                                          NamedSignalConversion)
+from cantools.database.conversion import (
+    BaseConversion,
+    IdentityConversion,
+    LinearConversion,
+    NamedSignalConversion,
+)
 
 DBC_PATH = Path(__file__).resolve().parent / "abs_mj.dbc"
 
@@ -151,8 +155,9 @@ class _Layout:
             conv = sig[5]
             base = conv
             if isinstance(conv, NamedSignalConversion):
-                base = BaseConversion.factory(scale=conv.scale, offset=conv.offset, choices=None,
-                                              is_float=conv.is_float)
+                base = BaseConversion.factory(
+                    scale=conv.scale, offset=conv.offset, choices=None, is_float=conv.is_float
+                )
             if type(base) is IdentityConversion and not base.is_float:
                 kind = 0
             elif type(base) is LinearConversion and not base.is_float:
@@ -163,16 +168,37 @@ class _Layout:
         self._fast = tuple(fast)
         self.pack, self.unpack = self._generate()
 
-    def _generate(self) -> tuple[Callable[[Mapping[str, float]], int | None], Callable[[bytes], dict[str, float]]]:
+    def _generate(
+        self,
+    ) -> tuple[Callable[[Mapping[str, float]], int | None], Callable[[bytes], dict[str, float]]]:
         """``pack`` and ``unpack`` written out for this message (one expression per signal, no
         loop: a frame costs a fraction of the loop's time). ``pack`` handles the common case (every
         value and raw value in range) and hands anything else to :meth:`pack_reference`;
         ``unpack`` does exactly what :meth:`unpack_reference` does. Constants are passed in by name,
         so the operands are the very objects the reference uses."""
-        ns: dict[str, Any] = {"_names": self.names, "_reference": self.pack_reference, "_from": int.from_bytes}
+        ns: dict[str, Any] = {
+            "_names": self.names,
+            "_reference": self.pack_reference,
+            "_from": int.from_bytes,
+        }
         get, in_range, raws, raw_ok, word, out = [], [], [], [], [], []
-        for i, (name, start, mask, signed, length, conv, lo, hi, _ch, kind, scale, offset) in enumerate(self._fast):
-            ns.update({f"_lo{i}": lo, f"_hi{i}": hi, f"_s{i}": scale, f"_o{i}": offset, f"_c{i}": conv})
+        for i, (
+            name,
+            start,
+            mask,
+            signed,
+            length,
+            conv,
+            lo,
+            hi,
+            _ch,
+            kind,
+            scale,
+            offset,
+        ) in enumerate(self._fast):
+            ns.update(
+                {f"_lo{i}": lo, f"_hi{i}": hi, f"_s{i}": scale, f"_o{i}": offset, f"_c{i}": conv}
+            )
             get.append(f"    v{i} = values[{name!r}]")
             in_range.append(f"_lo{i} <= v{i} <= _hi{i}")
             if kind == 0:
@@ -188,31 +214,42 @@ class _Layout:
                 raw_ok.append(f"0 <= r{i} <= {mask}")
                 raw = f"((w >> {start}) & {mask})"
             word.append(f"(r{i} & {mask}) << {start}")
-            out.append(f"        {name!r}: " + (raw if kind == 0 else f"{raw} * _s{i} + _o{i}" if kind == 1
-                                                 else f"_c{i}.raw_to_scaled({raw}, False)") + ",")
+            out.append(
+                f"        {name!r}: "
+                + (
+                    raw
+                    if kind == 0
+                    else f"{raw} * _s{i} + _o{i}"
+                    if kind == 1
+                    else f"_c{i}.raw_to_scaled({raw}, False)"
+                )
+                + ","
+            )
         ns["_sx"] = _sign_extend
-        src = "\n".join([
-            "def pack(values):",
-            f"    if len(values) != {len(self._fast)} or not _names.issuperset(values):",
-            "        return None",
-            *get,
-            f"    if {' and '.join(in_range)}:",
-            *raws,
-            f"        if {' and '.join(raw_ok)}:",
-            f"            return {' | '.join(word)}",
-            "    return _reference(values)",
-            "",
-            "def unpack(data):",
-            "    w = _from(data, 'little')",
-            "    return {",
-            *out,
-            "    }",
-        ])
+        src = "\n".join(
+            [
+                "def pack(values):",
+                f"    if len(values) != {len(self._fast)} or not _names.issuperset(values):",
+                "        return None",
+                *get,
+                f"    if {' and '.join(in_range)}:",
+                *raws,
+                f"        if {' and '.join(raw_ok)}:",
+                f"            return {' | '.join(word)}",
+                "    return _reference(values)",
+                "",
+                "def unpack(data):",
+                "    w = _from(data, 'little')",
+                "    return {",
+                *out,
+                "    }",
+            ]
+        )
         exec(compile(src, f"<can_bridge.dbc layout {sorted(self.names)}>", "exec"), ns)  # noqa: S102
         return ns["pack"], ns["unpack"]
 
     @classmethod
-    def compile(cls, message: Any) -> "_Layout | None":
+    def compile(cls, message: Any) -> _Layout | None:
         """The layout of a cantools message, built once per message object (layouts hold no state;
         generating the code of one costs far more than a run's use of a Codec)."""
         hit = _LAYOUTS.get(id(message))
@@ -223,20 +260,35 @@ class _Layout:
         return layout
 
     @classmethod
-    def _compile(cls, message: Any) -> "_Layout | None":
+    def _compile(cls, message: Any) -> _Layout | None:
         if message.is_multiplexed() or not message.signals:
             return None
         out = []
         for sig in message.signals:
-            if sig.byte_order != "little_endian" or sig.is_float or sig.start + sig.length > 8 * message.length:
+            if (
+                sig.byte_order != "little_endian"
+                or sig.is_float
+                or sig.start + sig.length > 8 * message.length
+            ):
                 return None
             conv = sig.conversion
             tol = abs(conv.scale) * 1e-6  # cantools' strict-mode slack
             lo = -math.inf if sig.minimum is None else sig.minimum - tol
             hi = math.inf if sig.maximum is None else sig.maximum + tol
             choices = frozenset(conv.choices) if conv.choices else frozenset()
-            out.append((sig.name, sig.start, (1 << sig.length) - 1, sig.is_signed, sig.length, conv, lo, hi,
-                        choices))
+            out.append(
+                (
+                    sig.name,
+                    sig.start,
+                    (1 << sig.length) - 1,
+                    sig.is_signed,
+                    sig.length,
+                    conv,
+                    lo,
+                    hi,
+                    choices,
+                )
+            )
         return cls(out, message.length)
 
     def pack_reference(self, values: Mapping[str, float]) -> int | None:
@@ -246,7 +298,20 @@ class _Layout:
         if len(values) != len(self.signals) or not self.names.issuperset(values):
             return None
         word = 0
-        for name, start, mask, signed, length, conv, lo, hi, choices, kind, scale, offset in self._fast:
+        for (
+            name,
+            start,
+            mask,
+            signed,
+            length,
+            conv,
+            lo,
+            hi,
+            choices,
+            kind,
+            scale,
+            offset,
+        ) in self._fast:
             v = values[name]
             if lo <= v <= hi:
                 if kind == 0:
@@ -263,7 +328,11 @@ class _Layout:
                 if raw not in choices:
                     return None  # cantools raises the EncodeError that names the signal
             raw = int(raw)
-            if (raw < -(1 << (length - 1)) or raw > (mask >> 1)) if signed else (raw < 0 or raw > mask):
+            if (
+                (raw < -(1 << (length - 1)) or raw > (mask >> 1))
+                if signed
+                else (raw < 0 or raw > mask)
+            ):
                 return None
             word |= (raw & mask) << start
         return word
@@ -272,7 +341,20 @@ class _Layout:
         """The physical values of a payload (``unpack`` is this, generated)."""
         word = int.from_bytes(data, "little")
         out = {}
-        for name, start, mask, signed, length, conv, _lo, _hi, _ch, kind, scale, offset in self._fast:
+        for (
+            name,
+            start,
+            mask,
+            signed,
+            length,
+            conv,
+            _lo,
+            _hi,
+            _ch,
+            kind,
+            scale,
+            offset,
+        ) in self._fast:
             raw = (word >> start) & mask
             if signed and raw >> (length - 1):
                 raw -= 1 << length
@@ -293,7 +375,17 @@ def _sign_extend(raw: int, length: int) -> int:
 
 
 class _MessageInfo:
-    __slots__ = ("message", "name", "frame_id", "length", "cs_byte", "id_bytes", "crc_id", "sna", "layout")
+    __slots__ = (
+        "message",
+        "name",
+        "frame_id",
+        "length",
+        "cs_byte",
+        "id_bytes",
+        "crc_id",
+        "sna",
+        "layout",
+    )
 
     def __init__(self, message: Any) -> None:
         self.message = message
@@ -367,14 +459,17 @@ class Codec:
     def checksum(self, name: str, data: bytes) -> int:
         return _checksum(self._by_name[name], data)
 
-    def encode(self, name: str, signals: Mapping[str, float], *, counter: int,
-               checksum_offset: int = 0) -> bytes:
+    def encode(
+        self, name: str, signals: Mapping[str, float], *, counter: int, checksum_offset: int = 0
+    ) -> bytes:
         """The payload of one frame: ``signals`` (physical values, every signal of the message but
         COUNTER and CHECKSUM) with the counter and the checksum (``checksum_offset`` != 0 makes it
         wrong on purpose, for fault injection). Values must lie in the DBC range (cantools' strict
         mode refuses others): senders saturate with :meth:`clip` first."""
         info = self._by_name[name]
-        values = {k: float(v) for k, v in signals.items()}  # plain floats (numpy scalars confuse cantools)
+        values = {
+            k: float(v) for k, v in signals.items()
+        }  # plain floats (numpy scalars confuse cantools)
         values["COUNTER"] = counter
         values["CHECKSUM"] = 0
         layout = info.layout
@@ -395,11 +490,14 @@ class Codec:
     # -- receive side -----------------------------------------------------------------------------
     def check(self, arbitration_id: int, data: bytes, *, is_extended_id: bool = False) -> Check:
         """Check and decode one received frame; never raises."""
-        reason, name, signals, counter = self.check_fields(arbitration_id, data, is_extended_id=is_extended_id)
+        reason, name, signals, counter = self.check_fields(
+            arbitration_id, data, is_extended_id=is_extended_id
+        )
         return Check(not reason, reason, name, signals, counter)
 
-    def check_fields(self, arbitration_id: int, data: bytes, *, is_extended_id: bool = False
-                     ) -> tuple[str, str, Mapping[str, float] | None, int | None]:
+    def check_fields(
+        self, arbitration_id: int, data: bytes, *, is_extended_id: bool = False
+    ) -> tuple[str, str, Mapping[str, float] | None, int | None]:
         """:meth:`check` as (reason, name, signals, counter), reason "" when ok: what a node uses
         for every frame it receives (no Check object to build)."""
         if is_extended_id:
@@ -433,12 +531,12 @@ def _checksum(info: _MessageInfo, data: bytes) -> int:
     cs = info.cs_byte
     for b in data[:cs]:
         crc = table[crc ^ b]
-    for b in data[cs + 1:]:
+    for b in data[cs + 1 :]:
         crc = table[crc ^ b]
     return crc ^ 0xFF
 
 
-@lru_cache(maxsize=None)
+@cache
 def load_db() -> Any:
     """The abs-mj DBC as a cantools database (loaded once per process; value tables checked)."""
     db = cantools.database.load_file(str(DBC_PATH))
@@ -447,10 +545,17 @@ def load_db() -> Any:
             raise ValueError(f"{DBC_PATH}: {m.name} must have an 11-bit identifier")
     kinds = db.get_message_by_name("BRAKE_CMD_FL").get_signal_by_name("CMD_KIND").choices
     assert {int(k): str(v) for k, v in kinds.items()} == {
-        KIND_DRIVER: "DRIVER", KIND_VALVE: "VALVE", KIND_PRESSURE: "PRESSURE", KIND_TORQUE: "TORQUE"}
+        KIND_DRIVER: "DRIVER",
+        KIND_VALVE: "VALVE",
+        KIND_PRESSURE: "PRESSURE",
+        KIND_TORQUE: "TORQUE",
+    }
     modes = db.get_message_by_name("BRAKE_CMD_FL").get_signal_by_name("VALVE_MODE").choices
     assert {int(k): str(v) for k, v in modes.items()} == {
-        VALVE_HOLD: "HOLD", VALVE_INCREASE: "INCREASE", VALVE_DECREASE: "DECREASE"}
+        VALVE_HOLD: "HOLD",
+        VALVE_INCREASE: "INCREASE",
+        VALVE_DECREASE: "DECREASE",
+    }
     codes = db.get_message_by_name("ABS_STATUS").get_signal_by_name("FAULT_CODE").choices
     for raw, label in codes.items():
         assert getattr(FaultCode, str(label)) == int(raw), label

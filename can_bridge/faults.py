@@ -41,11 +41,15 @@ class Fate:
 
 
 class FaultInjector:
-    def __init__(self, settings: FaultSettings, *, rng: np.random.Generator, known_ids: frozenset[int]) -> None:
+    def __init__(
+        self, settings: FaultSettings, *, rng: np.random.Generator, known_ids: frozenset[int]
+    ) -> None:
         self.s = settings
         self.rng = rng
         self._known = known_ids
-        self._unknown_pool = np.array([i for i in range(0x800) if i not in known_ids], dtype=np.int64)
+        self._unknown_pool = np.array(
+            [i for i in range(0x800) if i not in known_ids], dtype=np.int64
+        )
         self._burst_left: dict[str, int] = {}
         self.injected: Counter[str] = Counter()
         self._next_unknown_t: float | None = None
@@ -89,7 +93,9 @@ class FaultInjector:
             fate.length = -1  # resolved in corrupt_length (needs the DBC length)
             self.injected["wrong_length"] += 1
         if s.extra_latency_s or s.jitter_s:
-            fate.delay_s = s.extra_latency_s + (float(rng.random()) * s.jitter_s if s.jitter_s else 0.0)
+            fate.delay_s = s.extra_latency_s + (
+                float(rng.random()) * s.jitter_s if s.jitter_s else 0.0
+            )
             self.injected["delayed"] += 1
         return fate
 

@@ -39,7 +39,12 @@ import numpy as np
 
 from abs_mj.can_bridge import dbc
 from abs_mj.can_bridge.bus import Frame
-from abs_mj.can_bridge.config import ControllerNodeSettings, HydraulicUnitSettings, SensorFault, SensorSettings
+from abs_mj.can_bridge.config import (
+    ControllerNodeSettings,
+    HydraulicUnitSettings,
+    SensorFault,
+    SensorSettings,
+)
 from abs_mj.can_bridge.dbc import Codec, FaultCode
 from abs_mj.can_bridge.faults import FaultInjector
 from abs_mj.interfaces import (
@@ -61,8 +66,11 @@ HOLD = ValveCommand(ValveMode.HOLD)
 INCREASE = ValveCommand(ValveMode.INCREASE)
 DECREASE = ValveCommand(ValveMode.DECREASE)
 _VALVE_BY_RAW = {dbc.VALVE_HOLD: HOLD, dbc.VALVE_INCREASE: INCREASE, dbc.VALVE_DECREASE: DECREASE}
-_RAW_BY_MODE = {ValveMode.HOLD: dbc.VALVE_HOLD, ValveMode.INCREASE: dbc.VALVE_INCREASE,
-                ValveMode.DECREASE: dbc.VALVE_DECREASE}
+_RAW_BY_MODE = {
+    ValveMode.HOLD: dbc.VALVE_HOLD,
+    ValveMode.INCREASE: dbc.VALVE_INCREASE,
+    ValveMode.DECREASE: dbc.VALVE_DECREASE,
+}
 
 DEFAULT_NOMINAL_RADIUS_M = 0.316
 """Default calibration of a controller node: the testbed tyre's unloaded radius
@@ -88,19 +96,35 @@ def is_release(cmd: BrakeCommand) -> bool:
 def command_signals(cmd: BrakeCommand) -> dict[str, float]:
     """CMD_KIND, VALVE_MODE, PRESSURE_DEMAND and TORQUE_DEMAND of a command (physical values)."""
     if cmd is None:
-        return {"CMD_KIND": dbc.KIND_DRIVER, "VALVE_MODE": dbc.VALVE_HOLD, "PRESSURE_DEMAND": 0.0,
-                "TORQUE_DEMAND": 0.0}
+        return {
+            "CMD_KIND": dbc.KIND_DRIVER,
+            "VALVE_MODE": dbc.VALVE_HOLD,
+            "PRESSURE_DEMAND": 0.0,
+            "TORQUE_DEMAND": 0.0,
+        }
     if isinstance(cmd, ValveMode):
         cmd = ValveCommand(cmd)
     if isinstance(cmd, ValveCommand):
-        return {"CMD_KIND": dbc.KIND_VALVE, "VALVE_MODE": _RAW_BY_MODE[ValveMode(cmd.mode)],
-                "PRESSURE_DEMAND": 0.0, "TORQUE_DEMAND": 0.0}
+        return {
+            "CMD_KIND": dbc.KIND_VALVE,
+            "VALVE_MODE": _RAW_BY_MODE[ValveMode(cmd.mode)],
+            "PRESSURE_DEMAND": 0.0,
+            "TORQUE_DEMAND": 0.0,
+        }
     if isinstance(cmd, PressureDemand):
-        return {"CMD_KIND": dbc.KIND_PRESSURE, "VALVE_MODE": dbc.VALVE_HOLD,
-                "PRESSURE_DEMAND": min(cmd.pressure_pa / BAR_PA, 655.35), "TORQUE_DEMAND": 0.0}
+        return {
+            "CMD_KIND": dbc.KIND_PRESSURE,
+            "VALVE_MODE": dbc.VALVE_HOLD,
+            "PRESSURE_DEMAND": min(cmd.pressure_pa / BAR_PA, 655.35),
+            "TORQUE_DEMAND": 0.0,
+        }
     if isinstance(cmd, TorqueDemand):
-        return {"CMD_KIND": dbc.KIND_TORQUE, "VALVE_MODE": dbc.VALVE_HOLD, "PRESSURE_DEMAND": 0.0,
-                "TORQUE_DEMAND": min(cmd.torque_nm, 6553.5)}
+        return {
+            "CMD_KIND": dbc.KIND_TORQUE,
+            "VALVE_MODE": dbc.VALVE_HOLD,
+            "PRESSURE_DEMAND": 0.0,
+            "TORQUE_DEMAND": min(cmd.torque_nm, 6553.5),
+        }
     raise TypeError(f"not a brake command: {cmd!r}")
 
 
@@ -131,9 +155,17 @@ class Port:
     ``send(name, signals, t_s)`` returns the COUNTER used (a dropped frame uses one too).
     """
 
-    def __init__(self, codec: Codec, *, bus: can.BusABC | None = None, wire: Any | None = None,
-                 injector: FaultInjector | None = None, latency_s: float = 0.0, direction: str = "tx",
-                 name: str = "") -> None:
+    def __init__(
+        self,
+        codec: Codec,
+        *,
+        bus: can.BusABC | None = None,
+        wire: Any | None = None,
+        injector: FaultInjector | None = None,
+        latency_s: float = 0.0,
+        direction: str = "tx",
+        name: str = "",
+    ) -> None:
         self.codec = codec
         self.bus = bus
         self.wire = wire
@@ -148,24 +180,38 @@ class Port:
         if inj is None:  # no fault injection: the path below without its fate tests
             codec = self.codec
             counter = codec.next_counter(name)
-            self.send_raw(codec.frame_id(name), codec.encode(name, signals, counter=counter), t_s,
-                          delay_s=self.latency_s)
+            self.send_raw(
+                codec.frame_id(name),
+                codec.encode(name, signals, counter=counter),
+                t_s,
+                delay_s=self.latency_s,
+            )
             self.sent[name] += 1
             return counter
         fate = inj.before_encode(name, t_s)
         counter = self.codec.next_counter(name, repeat=bool(fate and fate.repeat_counter))
         if fate is not None and fate.drop:
             return counter
-        data = self.codec.encode(name, signals, counter=counter,
-                                 checksum_offset=fate.checksum_offset if fate is not None else 0)
+        data = self.codec.encode(
+            name,
+            signals,
+            counter=counter,
+            checksum_offset=fate.checksum_offset if fate is not None else 0,
+        )
         if fate is not None and fate.length is not None:
             data = inj.corrupt_length(data)  # type: ignore[union-attr]
-        self.send_raw(self.codec.frame_id(name), data, t_s,
-                      delay_s=self.latency_s + (fate.delay_s if fate is not None else 0.0))
+        self.send_raw(
+            self.codec.frame_id(name),
+            data,
+            t_s,
+            delay_s=self.latency_s + (fate.delay_s if fate is not None else 0.0),
+        )
         self.sent[name] += 1
         return counter
 
-    def send_raw(self, arbitration_id: int, data: bytes, t_s: float, *, delay_s: float = 0.0) -> None:
+    def send_raw(
+        self, arbitration_id: int, data: bytes, t_s: float, *, delay_s: float = 0.0
+    ) -> None:
         msg = Frame.standard(arbitration_id, data, t_s)
         if self.wire is not None:
             self.wire.schedule(self, msg, delay_s)
@@ -197,17 +243,31 @@ class WheelData:
         self.sna = False
 
 
-_REASON_CODE = {"wrong_length": FaultCode.WHEEL_SPEED_LENGTH, "checksum": FaultCode.WHEEL_SPEED_CHECKSUM,
-                "decode_error": FaultCode.WHEEL_SPEED_LENGTH, "counter_repeat": FaultCode.WHEEL_SPEED_COUNTER,
-                "counter_jump": FaultCode.WHEEL_SPEED_COUNTER, "sna": FaultCode.WHEEL_SPEED_SNA,
-                "implausible": FaultCode.WHEEL_SPEED_TIMEOUT, "": FaultCode.WHEEL_SPEED_TIMEOUT}
+_REASON_CODE = {
+    "wrong_length": FaultCode.WHEEL_SPEED_LENGTH,
+    "checksum": FaultCode.WHEEL_SPEED_CHECKSUM,
+    "decode_error": FaultCode.WHEEL_SPEED_LENGTH,
+    "counter_repeat": FaultCode.WHEEL_SPEED_COUNTER,
+    "counter_jump": FaultCode.WHEEL_SPEED_COUNTER,
+    "sna": FaultCode.WHEEL_SPEED_SNA,
+    "implausible": FaultCode.WHEEL_SPEED_TIMEOUT,
+    "": FaultCode.WHEEL_SPEED_TIMEOUT,
+}
 
 
 class CommandState:
     __slots__ = ("command", "t_rx", "src_counter", "fallback", "fault_code", "active", "fresh")
 
-    def __init__(self, command: BrakeCommand, t_rx: float, src_counter: int, fallback: bool,
-                 fault_code: int, active: bool, fresh: bool) -> None:
+    def __init__(
+        self,
+        command: BrakeCommand,
+        t_rx: float,
+        src_counter: int,
+        fallback: bool,
+        fault_code: int,
+        active: bool,
+        fresh: bool,
+    ) -> None:
         self.command = command
         self.t_rx = t_rx
         self.src_counter = src_counter
@@ -228,12 +288,33 @@ class BusView:
     wheel-speed samples rejected inside accepted frames.
     """
 
-    COUNTERS = ("rx_frames", "accepted", "ignored", "unknown_id", "extended_id", "wrong_length",
-                "decode_error", "checksum", "counter_repeat", "counter_jump", "invalid_value",
-                "remote_or_error", "frames_lost", "sna", "implausible", "handler_error")
+    COUNTERS = (
+        "rx_frames",
+        "accepted",
+        "ignored",
+        "unknown_id",
+        "extended_id",
+        "wrong_length",
+        "decode_error",
+        "checksum",
+        "counter_repeat",
+        "counter_jump",
+        "invalid_value",
+        "remote_or_error",
+        "frames_lost",
+        "sna",
+        "implausible",
+        "handler_error",
+    )
 
-    def __init__(self, codec: Codec, *, wheels: Sequence[str], settings: ControllerNodeSettings,
-                 listen: frozenset[str]) -> None:
+    def __init__(
+        self,
+        codec: Codec,
+        *,
+        wheels: Sequence[str],
+        settings: ControllerNodeSettings,
+        listen: frozenset[str],
+    ) -> None:
         self.codec = codec
         self.wheels = tuple(wheels)
         self.settings = settings
@@ -255,9 +336,14 @@ class BusView:
         self.commands_version = 0
         """+1 whenever ``commands`` changes (the hydraulic unit's update depends on nothing else received)."""
         self.status: Mapping[str, float] | None = None
-        self._ws_signals = {n: [(w, dbc.wheel_speed_signal(w)) for w in self.wheels
-                                if dbc.wheel_speed_message(w) == n]
-                            for n in (dbc.WHEEL_SPEEDS_FRONT, dbc.WHEEL_SPEEDS_REAR)}
+        self._ws_signals = {
+            n: [
+                (w, dbc.wheel_speed_signal(w))
+                for w in self.wheels
+                if dbc.wheel_speed_message(w) == n
+            ]
+            for n in (dbc.WHEEL_SPEEDS_FRONT, dbc.WHEEL_SPEEDS_REAR)
+        }
         self._ws_sna: dict[str, tuple[float, float] | None] = {}
         for n, pairs in self._ws_signals.items():
             for _, signal in pairs:
@@ -280,8 +366,16 @@ class BusView:
                 c = self.by_message[name] = Counter()
             c[key] += 1
 
-    def feed(self, arbitration_id: int, data: bytes, t_s: float, *, is_extended_id: bool = False,
-             is_remote_frame: bool = False, is_error_frame: bool = False) -> str | None:
+    def feed(
+        self,
+        arbitration_id: int,
+        data: bytes,
+        t_s: float,
+        *,
+        is_extended_id: bool = False,
+        is_remote_frame: bool = False,
+        is_error_frame: bool = False,
+    ) -> str | None:
         """Check one received frame; return its message name if accepted, else None."""
         self.counters["rx_frames"] += 1
         self.t_last_rx = t_s
@@ -294,7 +388,9 @@ class BusView:
                 if known is not None:
                     self._count("ignored", known)  # a DBC frame for another node: not even decoded
                     return None
-            reason, name, sig, counter = self.codec.check_fields(arbitration_id, data, is_extended_id=is_extended_id)
+            reason, name, sig, counter = self.codec.check_fields(
+                arbitration_id, data, is_extended_id=is_extended_id
+            )
             if reason:
                 self._count(reason, name or None)
                 if name in self._ws_signals:
@@ -335,12 +431,20 @@ class BusView:
                     self._count("invalid_value", name)
                     return None
                 self.commands[self._cmd_wheel[name]] = CommandState(
-                    cmd, t_s, int(sig["SRC_COUNTER"]), bool(int(sig["FALLBACK"])), int(sig["FAULT_CODE"]),
-                    bool(int(sig["ACTIVE"])), bool(int(sig["FRESH"])))
+                    cmd,
+                    t_s,
+                    int(sig["SRC_COUNTER"]),
+                    bool(int(sig["FALLBACK"])),
+                    int(sig["FAULT_CODE"]),
+                    bool(int(sig["ACTIVE"])),
+                    bool(int(sig["FRESH"])),
+                )
                 self.commands_version += 1
             elif name == dbc.ABS_STATUS:
                 self.status = sig
-            self.counters["accepted"] += 1  # _count("accepted", name), written out: most frames end here
+            self.counters["accepted"] += (
+                1  # _count("accepted", name), written out: most frames end here
+            )
             c = self.by_message.get(name)
             if c is None:
                 c = self.by_message[name] = Counter()
@@ -350,8 +454,13 @@ class BusView:
             self.counters["handler_error"] += 1
             return None
 
-    def drain(self, bus: can.BusABC, t_s: float, on_accepted: Callable[[str], Any] | None = None,
-              limit: int = 100_000) -> int:
+    def drain(
+        self,
+        bus: can.BusABC,
+        t_s: float,
+        on_accepted: Callable[[str], Any] | None = None,
+        limit: int = 100_000,
+    ) -> int:
         """Read every frame waiting on ``bus`` (timeout 0) and :meth:`feed` it at ``t_s``, calling
         ``on_accepted(name)`` for each accepted one; return the number of frames read.
 
@@ -369,7 +478,9 @@ class BusView:
             n += 1
             ident = msg.arbitration_id
             name = ignored.get(ident)
-            if name is not None and not (msg.is_extended_id or msg.is_remote_frame or msg.is_error_frame):
+            if name is not None and not (
+                msg.is_extended_id or msg.is_remote_frame or msg.is_error_frame
+            ):
                 counters["rx_frames"] += 1
                 self.t_last_rx = t_s
                 counters["ignored"] += 1
@@ -378,8 +489,14 @@ class BusView:
                     c = by_message[name] = Counter()
                 c["ignored"] += 1
                 continue
-            name = self.feed(ident, bytes(msg.data), t_s, is_extended_id=bool(msg.is_extended_id),
-                             is_remote_frame=bool(msg.is_remote_frame), is_error_frame=bool(msg.is_error_frame))
+            name = self.feed(
+                ident,
+                bytes(msg.data),
+                t_s,
+                is_extended_id=bool(msg.is_extended_id),
+                is_remote_frame=bool(msg.is_remote_frame),
+                is_error_frame=bool(msg.is_error_frame),
+            )
             if name is not None and on_accepted is not None:
                 on_accepted(name)
         return n
@@ -393,7 +510,9 @@ class BusView:
         for w, signal in self._ws_signals[name]:
             wd = self.wheel[w]
             value = float(sig[signal])
-            sna = self._ws_sna[signal]  # Codec.is_sna with the SNA value and its tolerance looked up once
+            sna = self._ws_sna[
+                signal
+            ]  # Codec.is_sna with the SNA value and its tolerance looked up once
             if sna is not None and abs(value - sna[0]) < sna[1]:
                 wd.sna = True
                 wd.reason = "sna"
@@ -409,8 +528,12 @@ class BusView:
                     continue
                 # stuck-sensor plausibility: identical readings while the car visibly decelerates
                 ax = self.accel_x
-                if v == wd.value_mps and v > s.stuck_min_speed_mps and ax is not None \
-                        and abs(ax) >= s.stuck_min_decel_mps2:
+                if (
+                    v == wd.value_mps
+                    and v > s.stuck_min_speed_mps
+                    and ax is not None
+                    and abs(ax) >= s.stuck_min_decel_mps2
+                ):
                     wd.unchanged += 1
                     if wd.unchanged + 1 >= s.stuck_samples:
                         wd.stuck = True
@@ -423,8 +546,12 @@ class BusView:
 
     def wheel_ok(self, w: str, t_s: float) -> bool:
         wd = self.wheel[w]
-        return (wd.t_good is not None and not wd.stuck and not wd.sna
-                and t_s - wd.t_good <= self.settings.wheel_speed_timeout_s + EPS)
+        return (
+            wd.t_good is not None
+            and not wd.stuck
+            and not wd.sna
+            and t_s - wd.t_good <= self.settings.wheel_speed_timeout_s + EPS
+        )
 
     def accel(self, t_s: float) -> float | None:
         if self.t_accel is None or t_s - self.t_accel > self.settings.accel_timeout_s + EPS:
@@ -445,27 +572,50 @@ class ControllerNode:
     ``t_s`` is the node's own clock (the ECU timer), given by whoever schedules the node.
     """
 
-    def __init__(self, bus: can.BusABC | None, controller: Any, *, wheel: str = "fl",
-                 wheels: Sequence[str] = dbc.WHEEL_KEYS, settings: ControllerNodeSettings = ControllerNodeSettings(),
-                 nominal_radius_m: float = DEFAULT_NOMINAL_RADIUS_M, estimator: Any | None = None,
-                 stale_after_s: float | None = None, codec: Codec | None = None, port: Port | None = None) -> None:
+    def __init__(
+        self,
+        bus: can.BusABC | None,
+        controller: Any,
+        *,
+        wheel: str = "fl",
+        wheels: Sequence[str] = dbc.WHEEL_KEYS,
+        settings: ControllerNodeSettings | None = None,
+        nominal_radius_m: float = DEFAULT_NOMINAL_RADIUS_M,
+        estimator: Any | None = None,
+        stale_after_s: float | None = None,
+        codec: Codec | None = None,
+        port: Port | None = None,
+    ) -> None:
         if wheel not in wheels:
             raise ValueError(f"ControllerNode: wheel {wheel!r} not in {tuple(wheels)}")
         self.bus = bus
         self.controller = controller
         self.wheel = wheel
         self.wheels = tuple(wheels)
+        settings = settings if settings is not None else ControllerNodeSettings()
         self.settings = settings
         self.nominal_radius_m = float(nominal_radius_m)
         if estimator is None:
             from abs_mj.controllers.estimator import ReferenceSpeedEstimator
+
             estimator = ReferenceSpeedEstimator()
         self.estimator = estimator
         self.stale_after_s = stale_after_s if stale_after_s else (settings.stale_after_s or 0.015)
         self.codec = codec if codec is not None else Codec()
-        self.port = port if port is not None else Port(self.codec, bus=bus, direction="rx", name=f"ctrl_{wheel}")
-        listen = frozenset({dbc.WHEEL_SPEEDS_FRONT, dbc.WHEEL_SPEEDS_REAR, dbc.VEHICLE_DYNAMICS,
-                            dbc.pressure_message(wheel), dbc.ABS_STATUS})
+        self.port = (
+            port
+            if port is not None
+            else Port(self.codec, bus=bus, direction="rx", name=f"ctrl_{wheel}")
+        )
+        listen = frozenset(
+            {
+                dbc.WHEEL_SPEEDS_FRONT,
+                dbc.WHEEL_SPEEDS_REAR,
+                dbc.VEHICLE_DYNAMICS,
+                dbc.pressure_message(wheel),
+                dbc.ABS_STATUS,
+            }
+        )
         self.view = BusView(self.codec, wheels=self.wheels, settings=settings, listen=listen)
         self.record = False
         """True: keep every decision in ``decisions`` (tests)."""
@@ -474,14 +624,22 @@ class ControllerNode:
     def reset(self) -> None:
         self.controller.reset()
         self.estimator.reset()
-        self.view = BusView(self.codec, wheels=self.wheels, settings=self.settings, listen=self.view.listen)
+        self.view = BusView(
+            self.codec, wheels=self.wheels, settings=self.settings, listen=self.view.listen
+        )
         self.command: BrakeCommand = None
         self.fallback = False
         self.fault_code = FaultCode.NONE
         self.degraded: set[int] = set()
         self.events: list[dict[str, Any]] = []
-        self.counters: Counter[str] = Counter({"control_instants": 0, "controller_steps": 0,
-                                               "stale_instants": 0, "fallback_instants": 0})
+        self.counters: Counter[str] = Counter(
+            {
+                "control_instants": 0,
+                "controller_steps": 0,
+                "stale_instants": 0,
+                "fallback_instants": 0,
+            }
+        )
         self.reference_speed_mps = math.nan
         self.last_measurement: WheelMeasurement | None = None
         self.decisions: list[tuple[float, bool, bool, BrakeCommand]] = []
@@ -490,8 +648,14 @@ class ControllerNode:
 
     # -- receive ------------------------------------------------------------------------------------
     def receive(self, msg: can.Message, t_s: float) -> None:
-        self.view.feed(msg.arbitration_id, bytes(msg.data), t_s, is_extended_id=bool(msg.is_extended_id),
-                       is_remote_frame=bool(msg.is_remote_frame), is_error_frame=bool(msg.is_error_frame))
+        self.view.feed(
+            msg.arbitration_id,
+            bytes(msg.data),
+            t_s,
+            is_extended_id=bool(msg.is_extended_id),
+            is_remote_frame=bool(msg.is_remote_frame),
+            is_error_frame=bool(msg.is_error_frame),
+        )
 
     def poll(self, t_s: float) -> int:
         """Read every frame waiting on the bus (no blocking)."""
@@ -500,8 +664,17 @@ class ControllerNode:
 
     # -- control ------------------------------------------------------------------------------------
     def _event(self, t_s: float, kind: str, code: int, detail: str = "") -> None:
-        self.events.append({"t_s": t_s, "node": f"ctrl_{self.wheel}", "wheel": self.wheel, "kind": kind,
-                            "code": code, "fault": FaultCode.name(code), "detail": detail})
+        self.events.append(
+            {
+                "t_s": t_s,
+                "node": f"ctrl_{self.wheel}",
+                "wheel": self.wheel,
+                "kind": kind,
+                "code": code,
+                "fault": FaultCode.name(code),
+                "detail": detail,
+            }
+        )
 
     def _lasting_fault(self, t_s: float) -> int:
         s = self.settings
@@ -530,14 +703,20 @@ class ControllerNode:
             if code:
                 self.fallback = True
                 self.fault_code = code
-                self._event(t_s, "fallback", code, "conventional braking (command DRIVER) for this wheel")
+                self._event(
+                    t_s, "fallback", code, "conventional braking (command DRIVER) for this wheel"
+                )
         fresh = False
         if self.fallback:
             cmd: BrakeCommand = None
             self.counters["fallback_instants"] += 1
         else:
             own = self.view.wheel[self.wheel]
-            fresh = (own.t_good is not None and not own.sna and t_s - own.t_good <= self.stale_after_s + EPS)
+            fresh = (
+                own.t_good is not None
+                and not own.sna
+                and t_s - own.t_good <= self.stale_after_s + EPS
+            )
             if fresh:
                 m = self._measurement(t_s)
                 cmd = self.controller.step(m)
@@ -559,23 +738,36 @@ class ControllerNode:
         ax = view.accel(t_s)
         if ax is None and view.t_accel is not None and FaultCode.ACCEL_TIMEOUT not in self.degraded:
             self.degraded.add(FaultCode.ACCEL_TIMEOUT)
-            self._event(t_s, "degraded", FaultCode.ACCEL_TIMEOUT, "reference speed without accelerometer")
+            self._event(
+                t_s, "degraded", FaultCode.ACCEL_TIMEOUT, "reference speed without accelerometer"
+            )
         tp = view.t_pressure[self.wheel]
-        if (tp is None or t_s - tp > self.settings.pressure_timeout_s + EPS) and not self._pressure_warned \
-                and t_s - self._t_start > self.settings.pressure_timeout_s + EPS:  # type: ignore[operator]
+        if (
+            (tp is None or t_s - tp > self.settings.pressure_timeout_s + EPS)
+            and not self._pressure_warned
+            and t_s - self._t_start > self.settings.pressure_timeout_s + EPS
+        ):  # type: ignore[operator]
             self._pressure_warned = True
             self.degraded.add(FaultCode.PRESSURE_TIMEOUT)
             self._event(t_s, "degraded", FaultCode.PRESSURE_TIMEOUT, "last pressure reading kept")
         t_data = own.t_good
         assert t_data is not None and own.value_mps is not None
-        ref = self.estimator.update(t_s=t_data, wheel_speeds_mps=speeds or [own.value_mps], accel_mps2=ax)
+        ref = self.estimator.update(
+            t_s=t_data, wheel_speeds_mps=speeds or [own.value_mps], accel_mps2=ax
+        )
         self.reference_speed_mps = ref
         return WheelMeasurement(
-            t_s=t_data, wheel=self.wheel, wheel_speed_radps=own.value_mps / self.nominal_radius_m,
-            wheel_radius_m=self.nominal_radius_m, reference_speed_mps=ref,
+            t_s=t_data,
+            wheel=self.wheel,
+            wheel_speed_radps=own.value_mps / self.nominal_radius_m,
+            wheel_radius_m=self.nominal_radius_m,
+            reference_speed_mps=ref,
             longitudinal_accel_mps2=ax if ax is not None else (view.accel_x or 0.0),
-            master_pressure_pa=view.master_pa[self.wheel], vehicle_speed_mps=None,
-            wheel_pressure_pa=view.pressure_pa[self.wheel], true_optimal_slip=None)
+            master_pressure_pa=view.master_pa[self.wheel],
+            vehicle_speed_mps=None,
+            wheel_pressure_pa=view.pressure_pa[self.wheel],
+            true_optimal_slip=None,
+        )
 
     def _send(self, cmd: BrakeCommand, t_s: float, fresh: bool) -> None:
         sig = command_signals(cmd)
@@ -588,9 +780,15 @@ class ControllerNode:
         self.port.send(dbc.command_message(self.wheel), sig, t_s)
 
     def report(self) -> dict[str, Any]:
-        return {"rx": dict(self.view.counters), "rx_by_message": {k: dict(v) for k, v in self.view.by_message.items()},
-                "node": dict(self.counters), "fallback": self.fallback, "fault_code": self.fault_code,
-                "fault": FaultCode.name(self.fault_code), "tx": dict(self.port.sent)}
+        return {
+            "rx": dict(self.view.counters),
+            "rx_by_message": {k: dict(v) for k, v in self.view.by_message.items()},
+            "node": dict(self.counters),
+            "fallback": self.fallback,
+            "fault_code": self.fault_code,
+            "fault": FaultCode.name(self.fault_code),
+            "tx": dict(self.port.sent),
+        }
 
 
 # ------------------------------------------------------------------------------------------------
@@ -601,8 +799,15 @@ class ControllerNode:
 class SensorNode:
     """Wheel-speed sensors and the inertial sensor (plant side)."""
 
-    def __init__(self, *, wheels: Sequence[str], port: Port, settings: SensorSettings,
-                 faults: Sequence[SensorFault], rng: np.random.Generator) -> None:
+    def __init__(
+        self,
+        *,
+        wheels: Sequence[str],
+        port: Port,
+        settings: SensorSettings,
+        faults: Sequence[SensorFault],
+        rng: np.random.Generator,
+    ) -> None:
         self.wheels = tuple(wheels)
         self.port = port
         self.codec = port.codec
@@ -611,8 +816,11 @@ class SensorNode:
         self.rng = rng
         self._stuck_value: dict[str, float] = {}
         self.sample_times: dict[str, dict[int, float]] = {}
-        self._messages = [n for n in (dbc.WHEEL_SPEEDS_FRONT, dbc.WHEEL_SPEEDS_REAR)
-                          if any(dbc.wheel_speed_message(w) == n for w in self.wheels)]
+        self._messages = [
+            n
+            for n in (dbc.WHEEL_SPEEDS_FRONT, dbc.WHEEL_SPEEDS_REAR)
+            if any(dbc.wheel_speed_message(w) == n for w in self.wheels)
+        ]
         self.fault_samples: Counter[str] = Counter()
 
     def sample_wheel_speeds(self, t_s: float, snap: Any) -> None:
@@ -620,7 +828,9 @@ class SensorNode:
         values: dict[str, float] = {}
         max_valid = 655.34
         for i, w in enumerate(self.wheels):
-            v = abs(snap.wheel_speed_radps[i]) * snap.nominal_radius_m / KMH  # passive sensor: magnitude
+            v = (
+                abs(snap.wheel_speed_radps[i]) * snap.nominal_radius_m / KMH
+            )  # passive sensor: magnitude
             if s.wheel_speed_noise_kmh:
                 v += float(self.rng.normal(0.0, s.wheel_speed_noise_kmh))
             v = min(max(v, 0.0), max_valid)
@@ -635,7 +845,7 @@ class SensorNode:
             values[w] = v
         for name in self._messages:
             sig = {}
-            for w in (("fl", "fr") if name == dbc.WHEEL_SPEEDS_FRONT else ("rl", "rr")):
+            for w in ("fl", "fr") if name == dbc.WHEEL_SPEEDS_FRONT else ("rl", "rr"):
                 signal = dbc.wheel_speed_signal(w)
                 sig[signal] = values[w] if w in values else self.codec.sna_value(name, signal)
             counter = self.port.send(name, sig, t_s)
@@ -651,8 +861,15 @@ class SensorNode:
         if s.yaw_rate_noise_dps:
             yaw += float(self.rng.normal(0.0, s.yaw_rate_noise_dps))
         c, n = self.codec, dbc.VEHICLE_DYNAMICS
-        self.port.send(n, {"ACCEL_X": c.clip(n, "ACCEL_X", ax), "ACCEL_Y": c.clip(n, "ACCEL_Y", ay),
-                           "YAW_RATE": c.clip(n, "YAW_RATE", yaw)}, t_s)
+        self.port.send(
+            n,
+            {
+                "ACCEL_X": c.clip(n, "ACCEL_X", ax),
+                "ACCEL_Y": c.clip(n, "ACCEL_Y", ay),
+                "YAW_RATE": c.clip(n, "YAW_RATE", yaw),
+            },
+            t_s,
+        )
 
     def sample_time(self, name: str, counter: int) -> float | None:
         return self.sample_times.get(name, {}).get(counter)
@@ -668,11 +885,21 @@ class HydraulicUnitNode:
     status / warning lamp. Runs the vehicle-level coordinator (e.g. rear select-low) on the
     commands and on what it hears on the bus (its bus receives its own frames too)."""
 
-    def __init__(self, *, bus: can.BusABC | None, wheels: Sequence[str], port: Port,
-                 settings: HydraulicUnitSettings, view_settings: ControllerNodeSettings,
-                 command_stale_s: Sequence[float], coordinator: Any | None, fallback_scope: str,
-                 nominal_radius_m: float, estimator: Any | None = None,
-                 on_applied: Callable[[str, int, float], None] | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        bus: can.BusABC | None,
+        wheels: Sequence[str],
+        port: Port,
+        settings: HydraulicUnitSettings,
+        view_settings: ControllerNodeSettings,
+        command_stale_s: Sequence[float],
+        coordinator: Any | None,
+        fallback_scope: str,
+        nominal_radius_m: float,
+        estimator: Any | None = None,
+        on_applied: Callable[[str, int, float], None] | None = None,
+    ) -> None:
         self.bus = bus
         self.wheels = tuple(wheels)
         self.port = port
@@ -685,20 +912,34 @@ class HydraulicUnitNode:
         self.nominal_radius_m = nominal_radius_m
         if estimator is None and coordinator is not None:
             from abs_mj.controllers.estimator import ReferenceSpeedEstimator
+
             estimator = ReferenceSpeedEstimator()
         self.estimator = estimator
         self.on_applied = on_applied
-        self.audit: list[tuple[float, tuple[str, ...], tuple[BrakeCommand, ...], tuple[BrakeCommand, ...],
-                               tuple[bool, ...], float]] | None = None
+        self.audit: (
+            list[
+                tuple[
+                    float,
+                    tuple[str, ...],
+                    tuple[BrakeCommand, ...],
+                    tuple[BrakeCommand, ...],
+                    tuple[bool, ...],
+                    float,
+                ]
+            ]
+            | None
+        ) = None
         """A list to record every update in: (t_s, per-wheel state, commands before the coordinator,
         commands applied, fallback flags, age of the oldest pressure reading the coordinator used
         (0 without one)); with a coordinator, state, commands and age are those of the last
         combine (what the applied commands were computed from). State is "fresh" (the node stepped its controller),
         "held_by_node" (the node repeated its command on stale data), "stale" (the unit holds: no
         new command frame), "none" (no frame yet) or "fallback"."""
-        listen = frozenset({dbc.WHEEL_SPEEDS_FRONT, dbc.WHEEL_SPEEDS_REAR, dbc.VEHICLE_DYNAMICS}
-                           | {dbc.command_message(w) for w in self.wheels}
-                           | {dbc.pressure_message(w) for w in self.wheels})
+        listen = frozenset(
+            {dbc.WHEEL_SPEEDS_FRONT, dbc.WHEEL_SPEEDS_REAR, dbc.VEHICLE_DYNAMICS}
+            | {dbc.command_message(w) for w in self.wheels}
+            | {dbc.pressure_message(w) for w in self.wheels}
+        )
         self._listen = listen
         self._cmd_index = {dbc.command_message(w): i for i, w in enumerate(self.wheels)}
         self.fast_path = True
@@ -706,7 +947,9 @@ class HydraulicUnitNode:
         self.reset()
 
     def reset(self) -> None:
-        self.view = BusView(self.codec, wheels=self.wheels, settings=self.view_settings, listen=self._listen)
+        self.view = BusView(
+            self.codec, wheels=self.wheels, settings=self.view_settings, listen=self._listen
+        )
         if self.coordinator is not None:
             self.coordinator.reset()
         if self.estimator is not None:
@@ -716,12 +959,18 @@ class HydraulicUnitNode:
         self.fault_codes = [0] * n
         self.applied: list[BrakeCommand] = [None] * n
         self._coord_out: list[BrakeCommand] = [None] * n
-        self._coord_in: tuple[tuple[str, ...], tuple[BrakeCommand, ...], float] = (("none",) * n, (None,) * n, INF)
+        self._coord_in: tuple[tuple[str, ...], tuple[BrakeCommand, ...], float] = (
+            ("none",) * n,
+            (None,) * n,
+            INF,
+        )
         self._pending: list[int | None] = [None] * n
         self.warning_lamp = False
         self.warning_lamp_t_s: float | None = None
         self.events: list[dict[str, Any]] = []
-        self.counters: Counter[str] = Counter({"stale_holds": 0, "applied_changes": 0, "combines": 0})
+        self.counters: Counter[str] = Counter(
+            {"stale_holds": 0, "applied_changes": 0, "combines": 0}
+        )
         self._t_start: float | None = None
         # The quiet window of the last full update (see update): until t_s reaches _quiet_until, while
         # no command frame has been taken in (view.commands_version == _quiet_cmds) and no combine is
@@ -731,8 +980,14 @@ class HydraulicUnitNode:
         self._quiet_stale = 0
 
     def receive(self, msg: can.Message, t_s: float) -> None:
-        name = self.view.feed(msg.arbitration_id, bytes(msg.data), t_s, is_extended_id=bool(msg.is_extended_id),
-                              is_remote_frame=bool(msg.is_remote_frame), is_error_frame=bool(msg.is_error_frame))
+        name = self.view.feed(
+            msg.arbitration_id,
+            bytes(msg.data),
+            t_s,
+            is_extended_id=bool(msg.is_extended_id),
+            is_remote_frame=bool(msg.is_remote_frame),
+            is_error_frame=bool(msg.is_error_frame),
+        )
         if name is not None:
             self._accepted(name)
 
@@ -752,7 +1007,9 @@ class HydraulicUnitNode:
         master = min(max(snap.master_pressure_pa / BAR_PA, 0.0), 655.35)
         for i, w in enumerate(self.wheels):
             p = min(max(snap.wheel_pressure_pa[i] / BAR_PA, 0.0), 655.35)
-            self.port.send(dbc.pressure_message(w), {"WHEEL_PRESSURE": p, "MASTER_PRESSURE": master}, t_s)
+            self.port.send(
+                dbc.pressure_message(w), {"WHEEL_PRESSURE": p, "MASTER_PRESSURE": master}, t_s
+            )
 
     def send_status(self, t_s: float) -> None:
         sig: dict[str, float] = {}
@@ -770,8 +1027,17 @@ class HydraulicUnitNode:
             return
         self.fallback[i] = True
         self.fault_codes[i] = code
-        self.events.append({"t_s": t_s, "node": "hu", "wheel": self.wheels[i], "kind": "fallback", "code": code,
-                            "fault": FaultCode.name(code), "detail": detail})
+        self.events.append(
+            {
+                "t_s": t_s,
+                "node": "hu",
+                "wheel": self.wheels[i],
+                "kind": "fallback",
+                "code": code,
+                "fault": FaultCode.name(code),
+                "detail": detail,
+            }
+        )
         if not self.warning_lamp:
             self.warning_lamp = True
             self.warning_lamp_t_s = t_s
@@ -783,8 +1049,12 @@ class HydraulicUnitNode:
         combine is due or a time threshold (command stale / timeout) is crossed: between those, the
         full evaluation would return None and only count the stale holds, so that is all it does.
         (The other frames it hears matter only to the coordinator's combine.)"""
-        if (t_s < self._quiet_until and (not combine_due or self.coordinator is None)
-                and self.view.commands_version == self._quiet_cmds and self.audit is None):
+        if (
+            t_s < self._quiet_until
+            and (not combine_due or self.coordinator is None)
+            and self.view.commands_version == self._quiet_cmds
+            and self.audit is None
+        ):
             if self._quiet_stale:
                 self.counters["stale_holds"] += self._quiet_stale
             return None
@@ -805,12 +1075,18 @@ class HydraulicUnitNode:
                     self._fall_back(i, t_s, FaultCode.COMMAND_TIMEOUT, "no command frame received")
                 continue
             if st.fallback:
-                self._fall_back(i, t_s, st.fault_code or FaultCode.WHEEL_SPEED_TIMEOUT,
-                                "controller node reported fallback")
+                self._fall_back(
+                    i,
+                    t_s,
+                    st.fault_code or FaultCode.WHEEL_SPEED_TIMEOUT,
+                    "controller node reported fallback",
+                )
                 continue
             age = t_s - st.t_rx
             if age > s.command_timeout_s + EPS:
-                self._fall_back(i, t_s, FaultCode.COMMAND_TIMEOUT, f"no command frame for {age:.3f} s")
+                self._fall_back(
+                    i, t_s, FaultCode.COMMAND_TIMEOUT, f"no command frame for {age:.3f} s"
+                )
                 continue
             if age > self.command_stale_s[i] + EPS:
                 eff[i] = hold_of(st.command)
@@ -823,8 +1099,12 @@ class HydraulicUnitNode:
         if self.fallback_scope == "all" and any(self.fallback) and not all(self.fallback):
             first = next(j for j in range(n) if self.fallback[j])
             for i in range(n):
-                self._fall_back(i, t_s, FaultCode.PARTNER_FALLBACK,
-                                f"fallback_scope = all (wheel {self.wheels[first]} fell back)")
+                self._fall_back(
+                    i,
+                    t_s,
+                    FaultCode.PARTNER_FALLBACK,
+                    f"fallback_scope = all (wheel {self.wheels[first]} fell back)",
+                )
         input_age = 0.0
         if self.coordinator is None:
             out = eff
@@ -847,9 +1127,13 @@ class HydraulicUnitNode:
                     self.on_applied(self.wheels[i], src, t_s)
                     self._pending[i] = None
         if self.audit is not None:
-            self.audit.append((t_s, tuple(state), tuple(eff), tuple(out), tuple(self.fallback), input_age))
+            self.audit.append(
+                (t_s, tuple(state), tuple(eff), tuple(out), tuple(self.fallback), input_age)
+            )
         elif self.fast_path:
-            self._quiet_until = self._next_threshold(t_s) - EPS  # EPS: far wider than any rounding of t_s
+            self._quiet_until = (
+                self._next_threshold(t_s) - EPS
+            )  # EPS: far wider than any rounding of t_s
             self._quiet_cmds = self.view.commands_version
             # the wheels held as stale that are still held (not fallen back later in this update)
             self._quiet_stale = sum(1 for i in stale if not self.fallback[i])
@@ -862,7 +1146,11 @@ class HydraulicUnitNode:
     def quiet_until_s(self) -> float:
         """Until when [s, sim time] update stays quiet (returns None, only counts the stale holds),
         as long as no command frame arrives and no combine is due; -inf when it is not quiet now."""
-        if self.audit is not None or not self.fast_path or self.view.commands_version != self._quiet_cmds:
+        if (
+            self.audit is not None
+            or not self.fast_path
+            or self.view.commands_version != self._quiet_cmds
+        ):
             return -INF
         return self._quiet_until
 
@@ -887,7 +1175,9 @@ class HydraulicUnitNode:
                 return -INF  # (update falls back at once on such a frame: not reached)
             else:
                 t = st.t_rx + s.command_timeout_s + EPS
-                if not t_s - st.t_rx > self.command_stale_s[i] + EPS:  # update's own test: not yet stale
+                if (
+                    not t_s - st.t_rx > self.command_stale_s[i] + EPS
+                ):  # update's own test: not yet stale
                     t = min(t, st.t_rx + self.command_stale_s[i] + EPS)
             if t < out:
                 out = t
@@ -903,16 +1193,30 @@ class HydraulicUnitNode:
         out = []
         for w in self.wheels:
             wd = view.wheel[w]
-            out.append(WheelMeasurement(
-                t_s=t_s, wheel=w, wheel_speed_radps=(wd.value_mps or 0.0) / self.nominal_radius_m,
-                wheel_radius_m=self.nominal_radius_m, reference_speed_mps=ref,
-                longitudinal_accel_mps2=ax if ax is not None else 0.0, master_pressure_pa=view.master_pa[w],
-                vehicle_speed_mps=None, wheel_pressure_pa=view.pressure_pa[w], true_optimal_slip=None))
+            out.append(
+                WheelMeasurement(
+                    t_s=t_s,
+                    wheel=w,
+                    wheel_speed_radps=(wd.value_mps or 0.0) / self.nominal_radius_m,
+                    wheel_radius_m=self.nominal_radius_m,
+                    reference_speed_mps=ref,
+                    longitudinal_accel_mps2=ax if ax is not None else 0.0,
+                    master_pressure_pa=view.master_pa[w],
+                    vehicle_speed_mps=None,
+                    wheel_pressure_pa=view.pressure_pa[w],
+                    true_optimal_slip=None,
+                )
+            )
         return out
 
     def report(self) -> dict[str, Any]:
-        return {"rx": dict(self.view.counters), "rx_by_message": {k: dict(v) for k, v in self.view.by_message.items()},
-                "node": dict(self.counters), "fallback": dict(zip(self.wheels, self.fallback)),
-                "fault_codes": {w: FaultCode.name(c) for w, c in zip(self.wheels, self.fault_codes)},
-                "warning_lamp": self.warning_lamp, "warning_lamp_t_s": self.warning_lamp_t_s,
-                "tx": dict(self.port.sent)}
+        return {
+            "rx": dict(self.view.counters),
+            "rx_by_message": {k: dict(v) for k, v in self.view.by_message.items()},
+            "node": dict(self.counters),
+            "fallback": dict(zip(self.wheels, self.fallback)),
+            "fault_codes": {w: FaultCode.name(c) for w, c in zip(self.wheels, self.fault_codes)},
+            "warning_lamp": self.warning_lamp,
+            "warning_lamp_t_s": self.warning_lamp_t_s,
+            "tx": dict(self.port.sent),
+        }

@@ -66,7 +66,7 @@ class _Wire:
     """Frames in flight, released onto the bus at whole physics steps (frames of one sender and
     one identifier stay in order, as in a CAN controller's transmit mailbox)."""
 
-    def __init__(self, path: "CanControlPath", dt_s: float) -> None:
+    def __init__(self, path: CanControlPath, dt_s: float) -> None:
         self.path = path
         self.dt = dt_s
         self.k = 0
@@ -109,10 +109,21 @@ class CanControlPath(ControlPath, RunObserver):
     ``report()`` into ``result.metrics["can"]`` and closes the buses.
     """
 
-    def __init__(self, *, config: CanConfig, controllers: Sequence[Any], coordinator: Any | None,
-                 wheels: Sequence[str], physics_dt_s: float, nominal_radius_m: float, seed: int,
-                 steps_per_sample: Sequence[int], log_file: str | None = None,
-                 frame_listeners: Sequence[FrameListener] = (), where: str = "can") -> None:
+    def __init__(
+        self,
+        *,
+        config: CanConfig,
+        controllers: Sequence[Any],
+        coordinator: Any | None,
+        wheels: Sequence[str],
+        physics_dt_s: float,
+        nominal_radius_m: float,
+        seed: int,
+        steps_per_sample: Sequence[int],
+        log_file: str | None = None,
+        frame_listeners: Sequence[FrameListener] = (),
+        where: str = "can",
+    ) -> None:
         self.where = where
         self.config = config
         self.controllers = list(controllers)
@@ -127,8 +138,9 @@ class CanControlPath(ControlPath, RunObserver):
         """Called for every frame put on the bus: (t_s, arbitration_id, data, direction) with
         direction "tx" for frames of the plant side (sensor node, hydraulic unit, injected
         unknown identifiers) and "rx" for the controller nodes' commands."""
-        self.step_listeners: list[Callable[[float, list[WheelMeasurement | None], list[BrakeCommand],
-                                            list[bool]], None]] = []
+        self.step_listeners: list[
+            Callable[[float, list[WheelMeasurement | None], list[BrakeCommand], list[bool]], None]
+        ] = []
         """Like DirectControl.step_listeners: after each control instant, with what each due node
         measured and commanded (None where a node did not step its controller)."""
         s = config.sensor
@@ -158,8 +170,10 @@ class CanControlPath(ControlPath, RunObserver):
     def _steps(self, period: float, name: str) -> int:
         n = int(round(period / self.dt))
         if n < 1 or abs(n * self.dt - period) > 1e-9:
-            raise ScenarioError(f"{self.where}.{name}: {period} s is not a whole number of physics steps of "
-                                f"{self.dt} s (sim.physics_dt_s)")
+            raise ScenarioError(
+                f"{self.where}.{name}: {period} s is not a whole number of physics steps of "
+                f"{self.dt} s (sim.physics_dt_s)"
+            )
         return n
 
     def _init_state(self) -> None:
@@ -207,32 +221,82 @@ class CanControlPath(ControlPath, RunObserver):
         noise_ss, fault_ss = np.random.SeedSequence([self.seed, 0x43414E]).spawn(2)
         self.wire = _Wire(self, self.dt)
         plant_codec = Codec()
-        self.injector = FaultInjector(cfg.faults, rng=np.random.default_rng(fault_ss),
-                                      known_ids=plant_codec.known_ids()) if cfg.faults.any else None
+        self.injector = (
+            FaultInjector(
+                cfg.faults, rng=np.random.default_rng(fault_ss), known_ids=plant_codec.known_ids()
+            )
+            if cfg.faults.any
+            else None
+        )
         self.sensor = SensorNode(
-            wheels=self.wheels, settings=cfg.sensor, faults=cfg.faults.sensor, rng=np.random.default_rng(noise_ss),
-            port=Port(plant_codec, wire=self.wire, injector=self.injector, latency_s=cfg.sensor.latency_s,
-                      direction="tx", name="sensor"))
-        self._plant_port_hu = Port(plant_codec, wire=self.wire, injector=self.injector,
-                                   latency_s=cfg.hydraulic_unit.latency_s, direction="tx", name="hu")
-        self._plant_port_raw = Port(plant_codec, wire=self.wire, injector=None, direction="tx", name="rogue")
+            wheels=self.wheels,
+            settings=cfg.sensor,
+            faults=cfg.faults.sensor,
+            rng=np.random.default_rng(noise_ss),
+            port=Port(
+                plant_codec,
+                wire=self.wire,
+                injector=self.injector,
+                latency_s=cfg.sensor.latency_s,
+                direction="tx",
+                name="sensor",
+            ),
+        )
+        self._plant_port_hu = Port(
+            plant_codec,
+            wire=self.wire,
+            injector=self.injector,
+            latency_s=cfg.hydraulic_unit.latency_s,
+            direction="tx",
+            name="hu",
+        )
+        self._plant_port_raw = Port(
+            plant_codec, wire=self.wire, injector=None, direction="tx", name="rogue"
+        )
         for p in (self.sensor.port, self._plant_port_hu, self._plant_port_raw):
             p.bus = self.buses["plant"]
         self.hu = HydraulicUnitNode(
-            bus=self.buses["plant"], wheels=self.wheels, port=self._plant_port_hu, settings=cfg.hydraulic_unit,
-            view_settings=cfg.controller, command_stale_s=self.command_stale_s, coordinator=self.coordinator,
-            fallback_scope=cfg.fallback_scope, nominal_radius_m=self.nominal_radius_m, on_applied=self._applied)
+            bus=self.buses["plant"],
+            wheels=self.wheels,
+            port=self._plant_port_hu,
+            settings=cfg.hydraulic_unit,
+            view_settings=cfg.controller,
+            command_stale_s=self.command_stale_s,
+            coordinator=self.coordinator,
+            fallback_scope=cfg.fallback_scope,
+            nominal_radius_m=self.nominal_radius_m,
+            on_applied=self._applied,
+        )
         self.nodes = []
         for w, c in zip(self.wheels, self.controllers):
             codec = Codec()
             bus = self.buses[f"ctrl_{w}"]
-            port = Port(codec, bus=bus, wire=self.wire, injector=self.injector,
-                        latency_s=cfg.controller.latency_s, direction="rx", name=f"ctrl_{w}")
-            self.nodes.append(ControllerNode(bus, c, wheel=w, wheels=self.wheels, settings=cfg.controller,
-                                             nominal_radius_m=self.nominal_radius_m,
-                                             stale_after_s=self.stale_after_s, codec=codec, port=port))
-        self._receivers = [(role, bus, self.hu if role == "plant" else self.nodes[self.wheels.index(role[5:])])
-                           for role, bus in self.buses.items()]  # (role, bus, node reading it)
+            port = Port(
+                codec,
+                bus=bus,
+                wire=self.wire,
+                injector=self.injector,
+                latency_s=cfg.controller.latency_s,
+                direction="rx",
+                name=f"ctrl_{w}",
+            )
+            self.nodes.append(
+                ControllerNode(
+                    bus,
+                    c,
+                    wheel=w,
+                    wheels=self.wheels,
+                    settings=cfg.controller,
+                    nominal_radius_m=self.nominal_radius_m,
+                    stale_after_s=self.stale_after_s,
+                    codec=codec,
+                    port=port,
+                )
+            )
+        self._receivers = [
+            (role, bus, self.hu if role == "plant" else self.nodes[self.wheels.index(role[5:])])
+            for role, bus in self.buses.items()
+        ]  # (role, bus, node reading it)
         # the short cut of step needs the lockstep virtual bus (elsewhere every step waits for frames)
         self._fast = self.fast_path and self._virtual
         self._unknown_ids = bool(self.injector is not None and self.injector.s.unknown_id_rate_hz)
@@ -258,7 +322,7 @@ class CanControlPath(ControlPath, RunObserver):
         if errors:
             raise errors[0]
 
-    def __enter__(self) -> "CanControlPath":
+    def __enter__(self) -> CanControlPath:
         return self
 
     def __exit__(self, *exc: Any) -> None:
@@ -306,8 +370,15 @@ class CanControlPath(ControlPath, RunObserver):
             for fn in self.frame_listeners:
                 fn(t, msg.arbitration_id, data, port.direction)
         if self._logger is not None:
-            m = can.Message(arbitration_id=msg.arbitration_id, data=msg.data, dlc=n, is_extended_id=False,
-                            timestamp=t, is_rx=port.direction == "rx", channel=0)
+            m = can.Message(
+                arbitration_id=msg.arbitration_id,
+                data=msg.data,
+                dlc=n,
+                is_extended_id=False,
+                timestamp=t,
+                is_rx=port.direction == "rx",
+                channel=0,
+            )
             self._logger.on_message_received(m)
 
     def _deliver(self, t_s: float) -> None:
@@ -331,7 +402,9 @@ class CanControlPath(ControlPath, RunObserver):
                 got += node.poll(t_s)
             self._received_by[role] = got
             if self._virtual and got != expected:
-                raise RuntimeError(f"CAN lockstep broken: bus {role} received {got} frames, {expected} sent to it")
+                raise RuntimeError(
+                    f"CAN lockstep broken: bus {role} received {got} frames, {expected} sent to it"
+                )
 
     def _exchange(self, t_s: float) -> None:
         if self.wire.release():
@@ -352,7 +425,9 @@ class CanControlPath(ControlPath, RunObserver):
         quiet = self.hu.quiet_until_s() - t_s
         if not quiet > 2.0 * self.dt:  # within two steps (or -inf: not quiet)
             return k + 1
-        nxt = k + self._n_any - k % self._n_any  # the next sample, control, combine or status instant
+        nxt = (
+            k + self._n_any - k % self._n_any
+        )  # the next sample, control, combine or status instant
         heap = self.wire._heap
         if heap and heap[0][0] < nxt:
             nxt = max(heap[0][0], k + 1)  # a frame due on the wire
@@ -361,7 +436,9 @@ class CanControlPath(ControlPath, RunObserver):
         self._granted = nxt
         return nxt
 
-    def step(self, *, k: int, t_s: float, sense: Callable[[], Snapshot]) -> list[BrakeCommand] | None:
+    def step(
+        self, *, k: int, t_s: float, sense: Callable[[], Snapshot]
+    ) -> list[BrakeCommand] | None:
         if not self._opened:
             raise RuntimeError("CanControlPath.step before reset() (or after close())")
         if k - self._last_k > 1 and k <= self._granted and self.hu is not None:
@@ -377,7 +454,9 @@ class CanControlPath(ControlPath, RunObserver):
             # Most physics steps have nothing scheduled: no sample or control instant, no frame due on
             # the wire, no foreign frame due; all the full schedule would do is the unit's update.
             heap = wire._heap
-            if (not heap or heap[0][0] > k) and not (self._unknown_ids and self.injector.unknown_due(t_s)):  # type: ignore[union-attr]
+            if (not heap or heap[0][0] > k) and not (
+                self._unknown_ids and self.injector.unknown_due(t_s)
+            ):  # type: ignore[union-attr]
                 return self.hu.update(t_s, combine_due=False)
         due_ws = k % self._n_ws == 0
         due_acc = k % self._n_acc == 0
@@ -402,7 +481,11 @@ class CanControlPath(ControlPath, RunObserver):
                 if d:
                     before = node.counters["controller_steps"]
                     cmds.append(node.control(t_s))
-                    meas.append(node.last_measurement if node.counters["controller_steps"] > before else None)
+                    meas.append(
+                        node.last_measurement
+                        if node.counters["controller_steps"] > before
+                        else None
+                    )
                 else:
                     cmds.append(node.command)
                     meas.append(None)
@@ -466,8 +549,13 @@ class CanControlPath(ControlPath, RunObserver):
         for w, xs in self._latency.items():
             if xs:
                 a = np.asarray(xs)
-                latency[w] = {"n": int(a.size), "mean_s": float(a.mean()), "min_s": float(a.min()),
-                              "max_s": float(a.max()), "p95_s": float(np.percentile(a, 95))}
+                latency[w] = {
+                    "n": int(a.size),
+                    "mean_s": float(a.mean()),
+                    "min_s": float(a.min()),
+                    "max_s": float(a.max()),
+                    "p95_s": float(np.percentile(a, 95)),
+                }
             else:
                 latency[w] = {"n": 0, "mean_s": None, "min_s": None, "max_s": None, "p95_s": None}
         events = []
@@ -484,11 +572,17 @@ class CanControlPath(ControlPath, RunObserver):
         if self.sensor is not None:
             injected.update({f"sensor_{k}": v for k, v in self.sensor.fault_samples.items()})
         return {
-            "interface": self.interface, "channel": self.channel, "bitrate": bitrate,
-            "frames": frames, "frames_total": self.frames_total, "duration_s": duration,
+            "interface": self.interface,
+            "channel": self.channel,
+            "bitrate": bitrate,
+            "frames": frames,
+            "frames_total": self.frames_total,
+            "duration_s": duration,
             "bus_load_frames_per_s": self.frames_total / duration if duration else 0.0,
             "bus_load_bits_per_s": self.frame_bits_total / duration if duration else 0.0,
-            "bus_load_percent": 100.0 * self.frame_bits_total / duration / bitrate if duration else 0.0,
+            "bus_load_percent": 100.0 * self.frame_bits_total / duration / bitrate
+            if duration
+            else 0.0,
             "latency": latency,
             "faults_injected": injected,
             "faults_detected": detected,
@@ -500,10 +594,20 @@ class CanControlPath(ControlPath, RunObserver):
         }
 
 
-def make_control_path(*, config: CanConfig, controllers: Sequence[Any], coordinator: Any | None,
-                      wheels: tuple[str, ...], physics_dt_s: float, nominal_radius_m: float, seed: int,
-                      log_file: str | None = None, frame_listeners: Sequence[FrameListener] = (),
-                      preset: str = "paper", where: str = "can") -> CanControlPath:
+def make_control_path(
+    *,
+    config: CanConfig,
+    controllers: Sequence[Any],
+    coordinator: Any | None,
+    wheels: tuple[str, ...],
+    physics_dt_s: float,
+    nominal_radius_m: float,
+    seed: int,
+    log_file: str | None = None,
+    frame_listeners: Sequence[FrameListener] = (),
+    preset: str = "paper",
+    where: str = "can",
+) -> CanControlPath:
     """The CAN control path for one run (open the buses with ``reset()``, as the run loop does).
 
     ``controllers`` are the per-wheel controllers in ``wheels`` order (e.g. ``Simulation.controllers``);
@@ -513,32 +617,53 @@ def make_control_path(*, config: CanConfig, controllers: Sequence[Any], coordina
     :class:`ScenarioError` naming ``where`` (e.g. ``f"{scenario.source}: can"``).
     """
     from abs_mj import controllers as registry
+
     if len(controllers) != len(wheels):
-        raise ScenarioError(f"{where}: {len(controllers)} controllers for {len(wheels)} wheels {wheels}")
+        raise ScenarioError(
+            f"{where}: {len(controllers)} controllers for {len(wheels)} wheels {wheels}"
+        )
     for w in wheels:
         if w not in dbc.WHEEL_KEYS:
-            raise ScenarioError(f"{where}: wheel {w!r} has no frames in the DBC; allowed: {list(dbc.WHEEL_KEYS)}")
+            raise ScenarioError(
+                f"{where}: wheel {w!r} has no frames in the DBC; allowed: {list(dbc.WHEEL_KEYS)}"
+            )
     ctrls = list(controllers)
     if config.controllers:
         for a in config.controllers:
             if a.wheel not in wheels:
-                raise ScenarioError(f"{where}.controllers.{a.wheel}: the vehicle has no such wheel; "
-                                    f"allowed: {list(wheels)}")
-            ctrls[wheels.index(a.wheel)] = registry.make(a.name, params=a.params, preset=preset,
-                                                         where=f"{where}.controllers.{a.wheel}")
+                raise ScenarioError(
+                    f"{where}.controllers.{a.wheel}: the vehicle has no such wheel; "
+                    f"allowed: {list(wheels)}"
+                )
+            ctrls[wheels.index(a.wheel)] = registry.make(
+                a.name, params=a.params, preset=preset, where=f"{where}.controllers.{a.wheel}"
+            )
         coordinator = None
     for w, c in zip(wheels, ctrls):
         if getattr(c, "needs_truth", False):
-            raise ScenarioError(f"{where}: the controller of wheel {w} ({type(c).__name__}) needs plant truth "
-                                f"(needs_truth) and cannot run on CAN frames")
+            raise ScenarioError(
+                f"{where}: the controller of wheel {w} ({type(c).__name__}) needs plant truth "
+                f"(needs_truth) and cannot run on CAN frames"
+            )
     steps = []
     for w, c in zip(wheels, ctrls):
         n = int(round(c.period_s / physics_dt_s))
         if n < 1 or abs(n * physics_dt_s - c.period_s) > 1e-9:
-            raise ScenarioError(f"{where}: controller period {c.period_s} s of wheel {w} is not a whole number "
-                                f"of physics steps of {physics_dt_s} s (sim.physics_dt_s)")
+            raise ScenarioError(
+                f"{where}: controller period {c.period_s} s of wheel {w} is not a whole number "
+                f"of physics steps of {physics_dt_s} s (sim.physics_dt_s)"
+            )
         steps.append(n)
-    return CanControlPath(config=config, controllers=ctrls, coordinator=coordinator, wheels=tuple(wheels),
-                          physics_dt_s=physics_dt_s, nominal_radius_m=nominal_radius_m, seed=seed,
-                          steps_per_sample=steps, log_file=log_file, frame_listeners=frame_listeners,
-                          where=where)
+    return CanControlPath(
+        config=config,
+        controllers=ctrls,
+        coordinator=coordinator,
+        wheels=tuple(wheels),
+        physics_dt_s=physics_dt_s,
+        nominal_radius_m=nominal_radius_m,
+        seed=seed,
+        steps_per_sample=steps,
+        log_file=log_file,
+        frame_listeners=frame_listeners,
+        where=where,
+    )

@@ -9,8 +9,11 @@ from abs_mj.interfaces import BrakeCommand, PressureDemand, WheelMeasurement
 from abs_mj.validation import check_range
 
 
-@register("none", description="No ABS: the pedal passes straight through (wheels lock on hard braking)",
-          paper="baseline")
+@register(
+    "none",
+    description="No ABS: the pedal passes straight through (wheels lock on hard braking)",
+    paper="baseline",
+)
 class NoAbs:
     period_s = 0.005
 
@@ -30,8 +33,12 @@ class FixedPressureParams:
         check_range("FixedPressureParams", "pressure_bar", self.pressure_bar, 0.0, 250.0, "bar")
 
 
-@register("fixed_pressure", description="Caps every wheel cylinder at a fixed pressure (no feedback)",
-          paper="baseline", params=FixedPressureParams)
+@register(
+    "fixed_pressure",
+    description="Caps every wheel cylinder at a fixed pressure (no feedback)",
+    paper="baseline",
+    params=FixedPressureParams,
+)
 class FixedPressure:
     period_s = 0.005
 

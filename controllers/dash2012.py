@@ -110,8 +110,10 @@ __all__ = [
     "slip_ratio",
 ]
 
-PAPER = ("Dash & Subudhi 2012, 'Effects of Sliding Surface on the Performances of Sliding Mode Slip "
-         "Ratio Controller for a HEV' (seed 001)")
+PAPER = (
+    "Dash & Subudhi 2012, 'Effects of Sliding Surface on the Performances of Sliding Mode Slip "
+    "Ratio Controller for a HEV' (seed 001)"
+)
 
 SURFACES = (35, 36)
 
@@ -141,7 +143,9 @@ def sliding_surface_35(lam: float, lam_d: float) -> float:
     return lam - lam_d
 
 
-def sliding_surface_36(lam: float, lam_d: float, integral: float, integral_gain: float = 1.0) -> float:
+def sliding_surface_36(
+    lam: float, lam_d: float, integral: float, integral_gain: float = 1.0
+) -> float:
     """Dash eq. (36): s = (lambda - lambda_d) + k_i int_0^t (lambda - lambda_d) dt, with
     ``integral`` = int_0^t (lambda - lambda_d) dt; k_i = 1 is the literal (36). [likely]"""
     return (lam - lam_d) + integral_gain * integral
@@ -222,8 +226,9 @@ def b_bounds(c3: float, delta: float) -> tuple[float, float]:
     return math.sqrt(b_min * b_max), math.sqrt(b_max / b_min)
 
 
-def gain_k(*, beta: float, fa_bound: float, h_bound: float, theta_max: float, eta: float,
-           u_hat: float) -> float:
+def gain_k(
+    *, beta: float, fa_bound: float, h_bound: float, theta_max: float, eta: float, u_hat: float
+) -> float:
     """Dash eq. (45) (and (46)/(50) written out): K = beta (F_a + theta_max H + eta)
     + (beta - 1) |u_hat|. [likely]"""
     return beta * (fa_bound + theta_max * h_bound + eta) + (beta - 1.0) * abs(u_hat)
@@ -234,8 +239,9 @@ def control_law(*, b_hat: float, u_hat: float, k: float, s: float, phi: float) -
     return (u_hat - k * sat(s / phi)) / b_hat
 
 
-def adapt_theta(theta: float, *, h_hat: float, s: float, gamma: float, dt: float,
-                lo: float, hi: float) -> float:
+def adapt_theta(
+    theta: float, *, h_hat: float, s: float, gamma: float, dt: float, lo: float, hi: float
+) -> float:
     """Dash eq. (47), one explicit Euler step: theta_hat_dot = h_hat s / gamma, then projected onto
     [lo, hi] (projection ours). [sure of the sign, likely of gamma's place]"""
     theta = theta + dt * h_hat * s / gamma
@@ -328,8 +334,9 @@ class SmcDashParams:
     def __post_init__(self) -> None:
         o = "SmcDashParams"
         if isinstance(self.surface, bool) or self.surface not in SURFACES:
-            raise param_error(o, "surface",
-                              f"must be 35 or 36 (Dash eq. (35) / (36)), got {self.surface!r}")
+            raise param_error(
+                o, "surface", f"must be 35 or 36 (Dash eq. (35) / (36)), got {self.surface!r}"
+            )
         check_range(o, "lambda_d", self.lambda_d, 0.0, 0.9, lo_open=True)
         check_range(o, "vehicle_mass_kg", self.vehicle_mass_kg, 0.0, 1e5, lo_open=True)
         check_range(o, "wheel_inertia_kg_m2", self.wheel_inertia_kg_m2, 0.0, 100.0, lo_open=True)
@@ -356,9 +363,16 @@ class SmcDashParams:
             check_bool(o, name, getattr(self, name))
 
     def model(self) -> DashModel:
-        return DashModel(m=self.vehicle_mass_kg, j=self.wheel_inertia_kg_m2, r=self.wheel_radius_m,
-                         f_n=self.normal_load_n, n_w=self.n_wheels, c_v=self.aero_cv,
-                         c=self.wheel_viscous_c, lambda_p=self.slip_peak)
+        return DashModel(
+            m=self.vehicle_mass_kg,
+            j=self.wheel_inertia_kg_m2,
+            r=self.wheel_radius_m,
+            f_n=self.normal_load_n,
+            n_w=self.n_wheels,
+            c_v=self.aero_cv,
+            c=self.wheel_viscous_c,
+            lambda_p=self.slip_peak,
+        )
 
 
 # ------------------------------------------------------------------------------------------------
@@ -408,27 +422,49 @@ class SmcCore:
             u_hat = -fa - self.theta * h - p.integral_gain * e  # bracket of (49), lambda_d_dot = 0
         fa_b = mdl.bound_fa(lam_m, x1, x2_m, p.uncertainty)  # (40)
         h_b = mdl.bound_h(lam_m, x1, p.uncertainty)  # (40)
-        k = gain_k(beta=self.beta, fa_bound=fa_b, h_bound=h_b, theta_max=p.theta_max, eta=p.eta,
-                   u_hat=u_hat)  # (45) / (50)
+        k = gain_k(
+            beta=self.beta,
+            fa_bound=fa_b,
+            h_bound=h_b,
+            theta_max=p.theta_max,
+            eta=p.eta,
+            u_hat=u_hat,
+        )  # (45) / (50)
         phi = p.phi
         if p.bandwidth_radps > 0.0 and k / p.bandwidth_radps > phi:
-            phi = k / p.bandwidth_radps  # balance condition K / phi = bandwidth (Slotine & Li 7.2; ours)
+            phi = (
+                k / p.bandwidth_radps
+            )  # balance condition K / phi = bandwidth (Slotine & Li 7.2; ours)
         u = control_law(b_hat=self.b_hat, u_hat=u_hat, k=k, s=s, phi=phi)  # (32), (39), (49)
         tb = x1 * u  # (22): u = T_b / x1
         self.tb_unclipped = tb
         tmax = p.max_torque_nm
         tb = tmax if tb > tmax else -tmax if tb < -tmax else tb  # sec. V: limited to 2000 N m
         if adapt:
-            self.theta = adapt_theta(self.theta, h_hat=h, s=s, gamma=p.gamma, dt=dt,
-                                     lo=p.theta_min, hi=p.theta_max)  # (47)
+            self.theta = adapt_theta(
+                self.theta, h_hat=h, s=s, gamma=p.gamma, dt=dt, lo=p.theta_min, hi=p.theta_max
+            )  # (47)
             self.integral += e * dt  # int_0^t (lambda - lambda_d) dt of (36)
-            if p.integral_limit > 0.0 and p.integral_gain > 0.0:  # anti-windup of (36) (ours; off by default)
+            if (
+                p.integral_limit > 0.0 and p.integral_gain > 0.0
+            ):  # anti-windup of (36) (ours; off by default)
                 lim = p.integral_limit / p.integral_gain
-                if e < 0.0 and self.integral > lim:  # slip past the target: the integral may not hold the brake on
+                if (
+                    e < 0.0 and self.integral > lim
+                ):  # slip past the target: the integral may not hold the brake on
                     self.integral = lim
                 elif e > 0.0 and self.integral < -lim:  # slip short of it: nor hold the brake off
                     self.integral = -lim
-        self.lam, self.s, self.u_hat, self.k, self.u, self.tb, self.fa, self.h = lam, s, u_hat, k, u, tb, fa, h
+        self.lam, self.s, self.u_hat, self.k, self.u, self.tb, self.fa, self.h = (
+            lam,
+            s,
+            u_hat,
+            k,
+            u,
+            tb,
+            fa,
+            h,
+        )
         self.phi = phi
         return tb
 
@@ -456,11 +492,16 @@ FULL_CAR_PRESET = {
 """``smc_dash``'s ``full_car`` preset: Dash's law on the hydraulic full car (each value's reason beside it)."""
 
 
-@register("smc_dash",
-          description="Dash & Subudhi 2012 adaptive sliding-mode slip control (lambda_d = 0.2), sat "
-                      "boundary layer, adaptive mu_p, gain from (45)/(50); surface = 35 or 36 (integral); "
-                      "torque demand for the electric-motor brake",
-          paper=PAPER, params=SmcDashParams, coordinator=AbsCoordinator, presets={"full_car": FULL_CAR_PRESET})
+@register(
+    "smc_dash",
+    description="Dash & Subudhi 2012 adaptive sliding-mode slip control (lambda_d = 0.2), sat "
+    "boundary layer, adaptive mu_p, gain from (45)/(50); surface = 35 or 36 (integral); "
+    "torque demand for the electric-motor brake",
+    paper=PAPER,
+    params=SmcDashParams,
+    coordinator=AbsCoordinator,
+    presets={"full_car": FULL_CAR_PRESET},
+)
 class SmcDash:
     """Per-wheel controller; returns TorqueDemand (meant for ``[brakes] actuator = "electric_motor"``)."""
 
@@ -480,8 +521,12 @@ class SmcDash:
         p = self.params
         v = m.vehicle_speed_mps if m.vehicle_speed_mps is not None else m.reference_speed_mps
         if p.adapt_radius:
-            self.radius.observe(reference_speed_mps=v, wheel_speed_radps=m.wheel_speed_radps,
-                                nominal_radius_m=m.wheel_radius_m, wheel_pressure_pa=m.wheel_pressure_pa)
+            self.radius.observe(
+                reference_speed_mps=v,
+                wheel_speed_radps=m.wheel_speed_radps,
+                nominal_radius_m=m.wheel_radius_m,
+                wheel_pressure_pa=m.wheel_pressure_pa,
+            )
         if v < p.min_speed_mps:
             # Near standstill the slip is undefined and the loop gain (K ~ 1/x1) outgrows the motor's
             # 22 ms lag: hand the wheel back to the driver (the pedal through the actuator), as a
@@ -490,13 +535,30 @@ class SmcDash:
             return None
         x1 = v / p.wheel_radius_m  # (2): omega_v = v / r_w (Dash assumes v measured, sec. I)
         x2 = m.wheel_speed_radps
-        if p.adapt_radius:  # wheel circumferential speed on the learnt radius, in units of r_w (ours)
+        if (
+            p.adapt_radius
+        ):  # wheel circumferential speed on the learnt radius, in units of r_w (ours)
             x2 = m.wheel_speed_radps * self.radius.radius_m(m.wheel_radius_m) / p.wheel_radius_m
         tb = self.core.update(x1=x1, x2=x2, dt=self.period_s)
-        return TorqueDemand(-tb if tb < 0.0 else 0.0)  # braking magnitude; T_b > 0 is not realisable
+        return TorqueDemand(
+            -tb if tb < 0.0 else 0.0
+        )  # braking magnitude; T_b > 0 is not realisable
 
     def internals(self) -> dict[str, float]:
         c = self.core
-        return {"slip": -c.lam, "lambda": c.lam, "s": c.s, "integral": c.integral, "mu_p_hat": c.theta,
-                "k": c.k, "u_hat": c.u_hat, "u": c.u, "tb_nm": c.tb, "tb_unclipped_nm": c.tb_unclipped,
-                "fa": c.fa, "h": c.h, "phi": c.phi, "frozen": float(self.frozen)}
+        return {
+            "slip": -c.lam,
+            "lambda": c.lam,
+            "s": c.s,
+            "integral": c.integral,
+            "mu_p_hat": c.theta,
+            "k": c.k,
+            "u_hat": c.u_hat,
+            "u": c.u,
+            "tb_nm": c.tb,
+            "tb_unclipped_nm": c.tb_unclipped,
+            "fa": c.fa,
+            "h": c.h,
+            "phi": c.phi,
+            "frozen": float(self.frozen),
+        }

@@ -36,8 +36,13 @@ from abs_mj.validation import check_bool, check_range
 G_MPS2 = 9.81
 """Standard gravity [m/s^2], used to express plausibility limits in g."""
 
-__all__ = ["G_MPS2", "ReferenceSpeedEstimator", "ReferenceSpeedParams", "RollingRadiusAdaptation",
-           "estimate_reference"]
+__all__ = [
+    "G_MPS2",
+    "ReferenceSpeedEstimator",
+    "ReferenceSpeedParams",
+    "RollingRadiusAdaptation",
+    "estimate_reference",
+]
 
 
 @dataclass(frozen=True)
@@ -87,7 +92,9 @@ class ReferenceSpeedEstimator:
 
     def __init__(self, params: ReferenceSpeedParams = ReferenceSpeedParams()) -> None:
         if not isinstance(params, ReferenceSpeedParams):
-            raise ParameterError(f"ReferenceSpeedEstimator.params: must be a ReferenceSpeedParams, got {params!r}")
+            raise ParameterError(
+                f"ReferenceSpeedEstimator.params: must be a ReferenceSpeedParams, got {params!r}"
+            )
         self.params = params
         self.reset()
 
@@ -100,7 +107,9 @@ class ReferenceSpeedEstimator:
         """True when the last update was bounded below, i.e. the wheels fell faster than the car can."""
         self._t: float | None = None
 
-    def update(self, *, t_s: float, wheel_speeds_mps: Sequence[float], accel_mps2: float | None) -> float:
+    def update(
+        self, *, t_s: float, wheel_speeds_mps: Sequence[float], accel_mps2: float | None
+    ) -> float:
         """Advance to time ``t_s`` [s] and return the reference speed [m/s].
 
         ``wheel_speeds_mps``: circumferential wheel speeds omega * R_nominal [m/s], any number >= 1.
@@ -111,7 +120,9 @@ class ReferenceSpeedEstimator:
             raise ParameterError("ReferenceSpeedEstimator.update: wheel_speeds_mps is empty")
         v_max = max(float(v) for v in wheel_speeds_mps)
         if not math.isfinite(v_max):
-            raise ParameterError(f"ReferenceSpeedEstimator.update: non-finite wheel speed in {wheel_speeds_mps!r}")
+            raise ParameterError(
+                f"ReferenceSpeedEstimator.update: non-finite wheel speed in {wheel_speeds_mps!r}"
+            )
         p = self.params
         have_acc = p.use_accelerometer and accel_mps2 is not None and math.isfinite(accel_mps2)
         if self.speed_mps is None or self._t is None:
@@ -143,10 +154,14 @@ class ReferenceSpeedEstimator:
         return self.speed_mps
 
 
-def estimate_reference(*, t_s: Sequence[float], wheel_speeds_mps: np.ndarray,
-                       accel_mps2: Sequence[float] | None,
-                       params: ReferenceSpeedParams = ReferenceSpeedParams(),
-                       period_s: float | None = None) -> np.ndarray:
+def estimate_reference(
+    *,
+    t_s: Sequence[float],
+    wheel_speeds_mps: np.ndarray,
+    accel_mps2: Sequence[float] | None,
+    params: ReferenceSpeedParams = ReferenceSpeedParams(),
+    period_s: float | None = None,
+) -> np.ndarray:
     """Run the estimator offline over recorded signals and return v_ref [m/s] per sample.
 
     ``wheel_speeds_mps``: array (n, n_wheels) of circumferential wheel speeds omega * R [m/s];
@@ -159,7 +174,9 @@ def estimate_reference(*, t_s: Sequence[float], wheel_speeds_mps: np.ndarray,
     if w.ndim == 1:
         w = w[:, None]
     if w.shape[0] != t.shape[0]:
-        raise ParameterError(f"estimate_reference: {w.shape[0]} wheel-speed rows for {t.shape[0]} times")
+        raise ParameterError(
+            f"estimate_reference: {w.shape[0]} wheel-speed rows for {t.shape[0]} times"
+        )
     acc = None if accel_mps2 is None else np.asarray(accel_mps2, dtype=float)
     est = ReferenceSpeedEstimator(params)
     out = np.empty(t.shape[0])
@@ -167,8 +184,11 @@ def estimate_reference(*, t_s: Sequence[float], wheel_speeds_mps: np.ndarray,
     v = 0.0
     for k in range(t.shape[0]):
         if period_s is None or t[k] >= next_t - 1e-12:
-            v = est.update(t_s=float(t[k]), wheel_speeds_mps=w[k].tolist(),
-                           accel_mps2=None if acc is None else float(acc[k]))
+            v = est.update(
+                t_s=float(t[k]),
+                wheel_speeds_mps=w[k].tolist(),
+                accel_mps2=None if acc is None else float(acc[k]),
+            )
             if period_s is not None:
                 next_t = (t[k] if next_t == -math.inf else next_t) + period_s
         out[k] = v
@@ -188,8 +208,9 @@ class RollingRadiusAdaptation:
     docs/tuning.md, "Reference speed".
     """
 
-    def __init__(self, *, enabled: bool = True, free_pressure_pa: float = 1.0e5,
-                 max_correction: float = 0.10) -> None:
+    def __init__(
+        self, *, enabled: bool = True, free_pressure_pa: float = 1.0e5, max_correction: float = 0.10
+    ) -> None:
         self.enabled = enabled
         self.free_pressure_pa = free_pressure_pa
         self.max_correction = max_correction
@@ -199,8 +220,14 @@ class RollingRadiusAdaptation:
         self.factor = 1.0
         self._learning = self.enabled
 
-    def observe(self, *, reference_speed_mps: float, wheel_speed_radps: float, nominal_radius_m: float,
-                wheel_pressure_pa: float) -> None:
+    def observe(
+        self,
+        *,
+        reference_speed_mps: float,
+        wheel_speed_radps: float,
+        nominal_radius_m: float,
+        wheel_pressure_pa: float,
+    ) -> None:
         """Learn from one sample while unbraked; stop learning at the first braked sample."""
         if not self._learning:
             return

@@ -116,7 +116,13 @@ STOP_RULES = ("interval", "timer")
 G_MPS2 = 9.8
 """Li Table 1: g = 9.8 m/s^2 (used to turn the measured deceleration into mu)."""
 
-AFSMC_CENTRES: tuple[float, ...] = (-math.pi / 6.0, -math.pi / 12.0, 0.0, math.pi / 12.0, math.pi / 6.0)
+AFSMC_CENTRES: tuple[float, ...] = (
+    -math.pi / 6.0,
+    -math.pi / 12.0,
+    0.0,
+    math.pi / 12.0,
+    math.pi / 6.0,
+)
 """Centres of the five Gaussian sets of the sliding variable s (Li sec. 3.2, after eq. (47))."""
 AFSMC_WIDTH = math.pi / 24.0
 """Width of the Gaussian sets: mu_i(s) = exp(-((s - c_i) / (pi/24))^2) (Li sec. 3.2)."""
@@ -127,16 +133,18 @@ AFSMC_WIDTH = math.pi / 24.0
 # ------------------------------------------------------------------------------------------------
 
 
-def memberships(s: float, centres: tuple[float, ...] = AFSMC_CENTRES, width: float = AFSMC_WIDTH
-                ) -> tuple[float, ...]:
+def memberships(
+    s: float, centres: tuple[float, ...] = AFSMC_CENTRES, width: float = AFSMC_WIDTH
+) -> tuple[float, ...]:
     """Firing strengths of the five rules "if s is s_i then u is theta_i" (Li sec. 3.2):
     mu_i(s) = exp(-((s - c_i) / width)^2), c = (-pi/6, -pi/12, 0, pi/12, pi/6), width pi/24.
     (Reconstructed: the "/6", "/12", "/24" and the square survive in the text; fairly sure.)"""
-    return tuple(math.exp(-((s - c) / width) ** 2) for c in centres)
+    return tuple(math.exp(-(((s - c) / width) ** 2)) for c in centres)
 
 
-def normalised_weights(w: tuple[float, ...], centres: tuple[float, ...] = AFSMC_CENTRES,
-                       s: float | None = None) -> tuple[float, ...]:
+def normalised_weights(
+    w: tuple[float, ...], centres: tuple[float, ...] = AFSMC_CENTRES, s: float | None = None
+) -> tuple[float, ...]:
     """Regressive vector xi_i = w_i / sum_j w_j (Li eq. (50); sure).
 
     Far outside the universe (|s| >> pi/6) every w_i underflows to 0; the normalised vector is
@@ -274,9 +282,13 @@ def initial_consequents(p: AfsmcParams) -> tuple[float, ...]:
     if not p.warm_start:
         return tuple(0.0 for _ in AFSMC_CENTRES)
     r, j = p.wheel_radius_m, p.inertia_kgm2
-    hold = p.init_mu * (j * G_MPS2 * (1.0 - p.init_slip) / r + r * p.mass_kg * G_MPS2)  # -F_n / G_n, eq. (10)-(11)
+    hold = p.init_mu * (
+        j * G_MPS2 * (1.0 - p.init_slip) / r + r * p.mass_kg * G_MPS2
+    )  # -F_n / G_n, eq. (10)-(11)
     inv_g = j * p.init_speed_mps / r  # 1 / G_n, eq. (11)
-    return tuple(hold + inv_g * psi(c, alpha=p.alpha, beta=p.beta) * c for c in AFSMC_CENTRES)  # eq. (51)
+    return tuple(
+        hold + inv_g * psi(c, alpha=p.alpha, beta=p.beta) * c for c in AFSMC_CENTRES
+    )  # eq. (51)
 
 
 @dataclass(frozen=True)
@@ -376,31 +388,52 @@ class Afsmc:
         self.u = 0.0
         self._clip = 0
 
-    def update(self, *, slip_ref: float, slip: float, dt: float, adapt: bool = True,
-               speed_mps: float | None = None) -> float:
+    def update(
+        self,
+        *,
+        slip_ref: float,
+        slip: float,
+        dt: float,
+        adapt: bool = True,
+        speed_mps: float | None = None,
+    ) -> float:
         p = self.p
         e = slip_ref - slip  # Li eq. (38): e = lambda_d - lambda (sure)
         if p.speed_scaled_error and speed_mps is not None and not (p.unscaled_release and e < 0.0):
-            e *= speed_mps / p.init_speed_mps  # ours: (51)'s 1 / G_p ~ v (see AfsmcParams.speed_scaled_error)
+            e *= (
+                speed_mps / p.init_speed_mps
+            )  # ours: (51)'s 1 / G_p ~ v (see AfsmcParams.speed_scaled_error)
         ps = psi(e, alpha=p.alpha, beta=p.beta)  # Li eq. (41), reconstructed (moderately sure)
         clip = self._clip if p.anti_windup else 0  # ours: -1 / +1 while the last output was clipped
         if adapt:
             inc = ps * e * dt  # Li eq. (40): integral term int_0^t Psi e dtau (sure)
-            if p.anti_windup:  # ours: no integration past the fuzzy universe or into a clipped output
+            if (
+                p.anti_windup
+            ):  # ours: no integration past the fuzzy universe or into a clipped output
                 edge = AFSMC_CENTRES[-1]
                 s_next = e + self.integral + inc
-                if (inc > 0.0 and (s_next > edge or clip > 0)) or (inc < 0.0 and (s_next < -edge or clip < 0)):
+                if (inc > 0.0 and (s_next > edge or clip > 0)) or (
+                    inc < 0.0 and (s_next < -edge or clip < 0)
+                ):
                     inc = 0.0
             self.integral += inc
         s = e + self.integral  # Li eq. (40): s = e + int Psi e (sure)
         w = memberships(s)  # Li sec. 3.2: five Gaussian sets (fairly sure)
         xi = normalised_weights(w, s=s)  # Li eq. (50) (sure)
-        u_fz = sum(t * x for t, x in zip(self.theta, xi))  # Li eq. (48)-(49), (54): theta^T xi (sure)
-        u_rb = self.e_hat * _sign(s)  # Li eq. (62): u_rb = E_hat sgn(s) (sign rebuilt from (60); sure)
+        u_fz = sum(
+            t * x for t, x in zip(self.theta, xi)
+        )  # Li eq. (48)-(49), (54): theta^T xi (sure)
+        u_rb = self.e_hat * _sign(
+            s
+        )  # Li eq. (62): u_rb = E_hat sgn(s) (sign rebuilt from (60); sure)
         u = u_fz + u_rb  # Li eq. (55): u_sf = u_fz + u_rb (sure)
-        if adapt and not (clip * s > 0.0):  # ours (anti_windup): no adaptation into a clipped output
+        if adapt and not (
+            clip * s > 0.0
+        ):  # ours (anti_windup): no adaptation into a clipped output
             for i, x in enumerate(xi):
-                self.theta[i] += p.eta1 * s * x * dt  # Li eq. (61): theta_hat_dot = eta1 s xi (sure)
+                self.theta[i] += (
+                    p.eta1 * s * x * dt
+                )  # Li eq. (61): theta_hat_dot = eta1 s xi (sure)
             self.e_hat += p.eta2 * abs(s) * dt  # Li eq. (63): E_hat_dot = eta2 |s| (sure)
         self._clip = -1 if u < 0.0 else (1 if u > p.max_torque_nm else 0)
         self.e, self.psi, self.s = e, ps, s
@@ -438,7 +471,9 @@ class SlidingModeEsa:
             self.g = cost - p.e0
             e_prev = p.e0
         else:
-            self.g += p.rho * dt  # Li eq. (21)-(22): g_dot = rho (sure of the form; rho = 1 inferred)
+            self.g += (
+                p.rho * dt
+            )  # Li eq. (21)-(22): g_dot = rho (sure of the form; rho = 1 inferred)
             e_prev = self.e
         e = cost - self.g  # Li eq. (21): e = J - g(t) (sure)
         self.e_dot = (e - e_prev) / dt  # e_dot (22)/(37), measured by finite difference
@@ -490,7 +525,9 @@ class Msmes(SlidingModeEsa):
         self._iv_t = 0.0  # time spent in the current relay interval [s]
         self._iv_quiet = False  # indicator 1 has held throughout the current interval
 
-    def indicators(self, e_dot: float, dt: float, *, e: float | None = None, relay_switched: bool = False) -> None:
+    def indicators(
+        self, e_dot: float, dt: float, *, e: float | None = None, relay_switched: bool = False
+    ) -> None:
         """Advance the switching condition by one sample (Li sec. 3.1, indicators 1-3).
 
         ``e``: the seeking error after this sample; ``relay_switched``: sign(sin(pi e / Y)) changed
@@ -503,8 +540,13 @@ class Msmes(SlidingModeEsa):
             stop = self.quiet_s > p.stop_time_s  # indicators 1 and 2, literal wording
         else:
             if relay_switched:
-                if (self._iv_e0 is not None and e is not None and self._iv_quiet
-                        and abs(e - self._iv_e0) >= 0.5 * p.y and self._iv_t > p.stop_time_s):
+                if (
+                    self._iv_e0 is not None
+                    and e is not None
+                    and self._iv_quiet
+                    and abs(e - self._iv_e0) >= 0.5 * p.y
+                    and self._iv_t > p.stop_time_s
+                ):
                     stop = True  # e crossed a whole interval slowly: Li's "int e_dot dt = Y, t > 0.1 s"
                 self._iv_e0 = e
                 self._iv_t = 0.0
@@ -607,16 +649,31 @@ class _LiBase:
 
     def internals(self) -> dict[str, float]:
         a = self.afsmc
-        out = {"slip": self.slip, "slip_ref": self.slip_ref, "mu_est": self.mu, "s": a.s, "e": a.e,
-               "psi": a.psi, "u_fz_nm": a.u_fz, "u_rb_nm": a.u_rb, "u_nm": a.u, "e_hat_nm": a.e_hat}
+        out = {
+            "slip": self.slip,
+            "slip_ref": self.slip_ref,
+            "mu_est": self.mu,
+            "s": a.s,
+            "e": a.e,
+            "psi": a.psi,
+            "u_fz_nm": a.u_fz,
+            "u_rb_nm": a.u_rb,
+            "u_nm": a.u,
+            "e_hat_nm": a.e_hat,
+        }
         for i, t in enumerate(a.theta):
             out[f"theta{i + 1}_nm"] = t
         return out
 
 
-@register("cosr_afsmc", description="Li 2020 comparison: AFSMC tracking a constant slip 0.2 (COSR), torque demand",
-          paper=PAPER, params=CosrAfsmcParams, coordinator=AbsCoordinator,
-          presets={"full_car": COSR_FULL_CAR})
+@register(
+    "cosr_afsmc",
+    description="Li 2020 comparison: AFSMC tracking a constant slip 0.2 (COSR), torque demand",
+    paper=PAPER,
+    params=CosrAfsmcParams,
+    coordinator=AbsCoordinator,
+    presets={"full_car": COSR_FULL_CAR},
+)
 class CosrAfsmc(_LiBase):
     def __init__(self, params: CosrAfsmcParams = CosrAfsmcParams()) -> None:
         super().__init__(params)
@@ -628,9 +685,14 @@ class CosrAfsmc(_LiBase):
         return self.params.slip_ref
 
 
-@register("esa_afsmc", description="Li 2020 comparison: classic sliding-mode extremum seeking (Fig. 4) + AFSMC",
-          paper=PAPER, params=EsaAfsmcParams, coordinator=AbsCoordinator,
-          presets={"full_car": ESA_FULL_CAR})
+@register(
+    "esa_afsmc",
+    description="Li 2020 comparison: classic sliding-mode extremum seeking (Fig. 4) + AFSMC",
+    paper=PAPER,
+    params=EsaAfsmcParams,
+    coordinator=AbsCoordinator,
+    presets={"full_car": ESA_FULL_CAR},
+)
 class EsaAfsmc(_LiBase):
     def __init__(self, params: EsaAfsmcParams = EsaAfsmcParams()) -> None:
         self.seeker = self._make_seeker(params)
@@ -656,9 +718,15 @@ class EsaAfsmc(_LiBase):
         return out
 
 
-@register("msmes_afsmc", description="Li 2020: modified sliding-mode extremum seeking (indicators 1-3) + AFSMC, "
-          "torque demand (regen/hydraulic split by the brake system)", paper=PAPER, params=MsmesAfsmcParams,
-          coordinator=AbsCoordinator, presets={"full_car": ESA_FULL_CAR})
+@register(
+    "msmes_afsmc",
+    description="Li 2020: modified sliding-mode extremum seeking (indicators 1-3) + AFSMC, "
+    "torque demand (regen/hydraulic split by the brake system)",
+    paper=PAPER,
+    params=MsmesAfsmcParams,
+    coordinator=AbsCoordinator,
+    presets={"full_car": ESA_FULL_CAR},
+)
 class MsmesAfsmc(EsaAfsmc):
     def __init__(self, params: MsmesAfsmcParams = MsmesAfsmcParams()) -> None:
         super().__init__(params)
@@ -673,4 +741,3 @@ class MsmesAfsmc(EsaAfsmc):
         assert isinstance(sk, Msmes)
         out.update(quiet_s=sk.quiet_s, stops=float(sk.stops), restarts=float(sk.restarts))
         return out
-

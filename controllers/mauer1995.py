@@ -124,7 +124,9 @@ def membership(x: float, cls: str) -> float:
 
 # Output universe sampled for the centroid (resolution 0.01 of the 0..10 range).
 _GRID = np.linspace(0.0, UNIVERSE_MAX, 1001)
-_CLASS_ON_GRID: dict[str, np.ndarray] = {c: np.array([membership(float(x), c) for x in _GRID]) for c in CLASSES}
+_CLASS_ON_GRID: dict[str, np.ndarray] = {
+    c: np.array([membership(float(x), c) for x in _GRID]) for c in CLASSES
+}
 
 
 def centroid(clipped: list[tuple[str, float]]) -> float:
@@ -192,10 +194,18 @@ RULES: tuple[Rule, ...] = (
     # Appendix, rules 1-4 (dry) [sure, read off the appendix text]
     Rule("DRY1", RoadState.DRY, (_a("GLPRED", "VLARGE", True),), "LARGE"),
     Rule("DRY2", RoadState.DRY, (_a("GLISS", "LARGE"), _a("COUPLE", "LARGE")), "MEDIUM"),
-    Rule("DRY3", RoadState.DRY, (_a("GLISS", "SMALL"), _a("COUPLE", "LARGE"), _a("GLPRED", "VLARGE", True)),
-         "LARGE"),
-    Rule("DRY4", RoadState.DRY, (_a("GLISS", "MEDIUM"), _a("GLPRED", "VLARGE", True), _a("COUPLE", "LARGE")),
-         "LARGE"),
+    Rule(
+        "DRY3",
+        RoadState.DRY,
+        (_a("GLISS", "SMALL"), _a("COUPLE", "LARGE"), _a("GLPRED", "VLARGE", True)),
+        "LARGE",
+    ),
+    Rule(
+        "DRY4",
+        RoadState.DRY,
+        (_a("GLISS", "MEDIUM"), _a("GLPRED", "VLARGE", True), _a("COUPLE", "LARGE")),
+        "LARGE",
+    ),
     # Appendix, ice rules. The extracted text lists three ice rules, headed "ICE7", "ICES" (ICE5 or
     # ICE6) and "ICE8"; the text of sec. IV says "four on ice, two on wet", the appendix lists
     # three ice and three wet rules (WET10-12). We implement the 11 rules the appendix lists, in
@@ -270,10 +280,18 @@ class SlipPredictor:
     With fewer samples than the window (start of braking) the average uses what it has.
     """
 
-    def __init__(self, *, average_samples: int = 9, window: int = 9, horizon_samples: float = 7.0,
-                 method: str = "average_difference") -> None:
+    def __init__(
+        self,
+        *,
+        average_samples: int = 9,
+        window: int = 9,
+        horizon_samples: float = 7.0,
+        method: str = "average_difference",
+    ) -> None:
         if method not in ("average_difference", "least_squares"):
-            raise ParameterError(f"SlipPredictor.method: must be 'average_difference' or 'least_squares', got {method!r}")
+            raise ParameterError(
+                f"SlipPredictor.method: must be 'average_difference' or 'least_squares', got {method!r}"
+            )
         self.average_samples = average_samples
         self.window = window
         self.horizon_samples = horizon_samples
@@ -300,7 +318,7 @@ class SlipPredictor:
             self.slope = self.average - prev_avg
             self.predicted = self.average + self.slope * self.horizon_samples
             return self.predicted
-        w = list(buf)[-self.window:]
+        w = list(buf)[-self.window :]
         n = len(w)
         if n < 2:
             self.slope = 0.0
@@ -360,10 +378,17 @@ class DecisionLogic:
       a blockage).
     """
 
-    def __init__(self, *, blockage_slip: tuple[float, float, float] = (0.14, 0.10, 0.08),
-                 recovery_slip: float = 0.04, moderate_torque: float = 3.0, dry_slip_max: float = 0.02,
-                 wet_slip_max: float = 0.04, transition_samples: int = 9,
-                 initial_state: RoadState = RoadState.DRY) -> None:
+    def __init__(
+        self,
+        *,
+        blockage_slip: tuple[float, float, float] = (0.14, 0.10, 0.08),
+        recovery_slip: float = 0.04,
+        moderate_torque: float = 3.0,
+        dry_slip_max: float = 0.02,
+        wet_slip_max: float = 0.04,
+        transition_samples: int = 9,
+        initial_state: RoadState = RoadState.DRY,
+    ) -> None:
         self.blockage_slip = blockage_slip
         self.recovery_slip = recovery_slip
         self.moderate_torque = moderate_torque
@@ -385,7 +410,9 @@ class DecisionLogic:
         self.state = state
         self.count = 0
 
-    def step(self, *, slip: float, slip_pred: float, couple: float, applied: float | None = None) -> RoadState:
+    def step(
+        self, *, slip: float, slip_pred: float, couple: float, applied: float | None = None
+    ) -> RoadState:
         """One sample.
 
         slip: the slip the logic judges (fuzzy_mauer passes the 9-sample average) [-];
@@ -466,8 +493,12 @@ class _SlipSensor:
         self.noise = 0.0
 
     def slip(self, m: WheelMeasurement) -> float:
-        self._radius.observe(reference_speed_mps=m.reference_speed_mps, wheel_speed_radps=m.wheel_speed_radps,
-                             nominal_radius_m=m.wheel_radius_m, wheel_pressure_pa=m.wheel_pressure_pa)
+        self._radius.observe(
+            reference_speed_mps=m.reference_speed_mps,
+            wheel_speed_radps=m.wheel_speed_radps,
+            nominal_radius_m=m.wheel_radius_m,
+            wheel_pressure_pa=m.wheel_pressure_pa,
+        )
         v = m.reference_speed_mps
         vw = m.wheel_speed_radps * self._radius.radius_m(m.wheel_radius_m)
         lam = (v - vw) / v if v > 0.1 else 0.0
@@ -568,11 +599,18 @@ class FuzzyMauerParams:
         check_int(o, "transition_samples", self.transition_samples, 0, 1000)
         check_range(o, "prediction_horizon_s", self.prediction_horizon_s, 0.0, 1.0)
         check_int(o, "prediction_window", self.prediction_window, 2, 1000)
-        check_choice(o, "prediction_method", self.prediction_method,
-                     ("least_squares", "average_difference"))
+        check_choice(
+            o, "prediction_method", self.prediction_method, ("least_squares", "average_difference")
+        )
         check_choice(o, "gliss_signal", self.gliss_signal, ("average", "measured"))
-        for nm in ("blockage_slip_dry", "blockage_slip_wet", "blockage_slip_ice", "recovery_slip",
-                   "dry_slip_max", "wet_slip_max"):
+        for nm in (
+            "blockage_slip_dry",
+            "blockage_slip_wet",
+            "blockage_slip_ice",
+            "recovery_slip",
+            "dry_slip_max",
+            "wet_slip_max",
+        ):
             check_range(o, nm, getattr(self, nm), 0.0, 1.0)
         check_range(o, "moderate_torque", self.moderate_torque, 0.0, UNIVERSE_MAX)
         check_choice(o, "initial_state", self.initial_state, ("dry", "wet", "ice"))
@@ -594,9 +632,9 @@ FUZZY_MAUER_FULL_CAR: dict[str, object] = {
     "blockage_slip_dry": 0.28,  # 2 x Mauer's 14 %
     "blockage_slip_wet": 0.20,  # 2 x our 10 %
     "blockage_slip_ice": 0.16,  # 2 x our 8 %
-    "recovery_slip": 0.08,      # 2 x 4 %
-    "dry_slip_max": 0.04,       # 2 x 2 %
-    "wet_slip_max": 0.08,       # 2 x 4 %
+    "recovery_slip": 0.08,  # 2 x 4 %
+    "dry_slip_max": 0.04,  # 2 x 2 %
+    "wet_slip_max": 0.08,  # 2 x 4 %
     # A rear wheel has about a third of a front wheel's load, so about a third of its torque.
     "rear_max_torque_nm": 500.0,
     # Hand the wheel to the unit only once it slips (production practice): then GMA sees the
@@ -608,11 +646,15 @@ FUZZY_MAUER_FULL_CAR: dict[str, object] = {
 """``fuzzy_mauer``'s ``full_car`` preset (why each value: docs/tuning.md, "mauer1995")."""
 
 
-@register("fuzzy_mauer",
-          description="Mauer's fuzzy ABS: road-condition FSM (dry/wet/ice/blockage), 11 Mamdani rules, "
-                      "slip prediction over the 35 ms delay, 7-level torque output",
-          paper="Mauer 1995, IEEE Trans. Fuzzy Systems 3(4) (seed 002)", params=FuzzyMauerParams,
-          coordinator=AbsCoordinator, presets={"full_car": FUZZY_MAUER_FULL_CAR})
+@register(
+    "fuzzy_mauer",
+    description="Mauer's fuzzy ABS: road-condition FSM (dry/wet/ice/blockage), 11 Mamdani rules, "
+    "slip prediction over the 35 ms delay, 7-level torque output",
+    paper="Mauer 1995, IEEE Trans. Fuzzy Systems 3(4) (seed 002)",
+    params=FuzzyMauerParams,
+    coordinator=AbsCoordinator,
+    presets={"full_car": FUZZY_MAUER_FULL_CAR},
+)
 class FuzzyMauer:
     """Per-wheel fuzzy ABS controller of Mauer 1995 (sec. III-V, appendix). Returns TorqueDemand on
     Mauer's 7 levels; meant for ``[brakes] actuator = "quantised"``."""
@@ -621,19 +663,32 @@ class FuzzyMauer:
         p = params
         self.params = p
         self.period_s = p.period_s
-        self._sensor = _SlipSensor(noise_amplitude=p.noise_amplitude, noise_seed=p.noise_seed,
-                                   adapt_radius=p.adapt_radius)
-        self.predictor = SlipPredictor(average_samples=p.average_samples, window=p.prediction_window,
-                                       horizon_samples=p.prediction_horizon_s / p.period_s,
-                                       method=p.prediction_method)
-        self.logic = DecisionLogic(blockage_slip=(p.blockage_slip_dry, p.blockage_slip_wet, p.blockage_slip_ice),
-                                   recovery_slip=p.recovery_slip, moderate_torque=p.moderate_torque,
-                                   dry_slip_max=p.dry_slip_max, wet_slip_max=p.wet_slip_max,
-                                   transition_samples=p.transition_samples,
-                                   initial_state=RoadState[p.initial_state.upper()])
+        self._sensor = _SlipSensor(
+            noise_amplitude=p.noise_amplitude, noise_seed=p.noise_seed, adapt_radius=p.adapt_radius
+        )
+        self.predictor = SlipPredictor(
+            average_samples=p.average_samples,
+            window=p.prediction_window,
+            horizon_samples=p.prediction_horizon_s / p.period_s,
+            method=p.prediction_method,
+        )
+        self.logic = DecisionLogic(
+            blockage_slip=(p.blockage_slip_dry, p.blockage_slip_wet, p.blockage_slip_ice),
+            recovery_slip=p.recovery_slip,
+            moderate_torque=p.moderate_torque,
+            dry_slip_max=p.dry_slip_max,
+            wet_slip_max=p.wet_slip_max,
+            transition_samples=p.transition_samples,
+            initial_state=RoadState[p.initial_state.upper()],
+        )
         self.rules = FuzzyRuleBase()
         self._pct = UNIVERSE_MAX / p.slip_full_scale  # slip [-] -> 0..10 universe
-        self._state_scale = (p.dry_torque_scale, p.wet_torque_scale, p.ice_torque_scale, p.ice_torque_scale)
+        self._state_scale = (
+            p.dry_torque_scale,
+            p.wet_torque_scale,
+            p.ice_torque_scale,
+            p.ice_torque_scale,
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -648,7 +703,9 @@ class FuzzyMauer:
         self.full_scale_nm = self.params.max_torque_nm
         self.active = 1.0
         self.engaged = self.params.engage_slip <= 0.0
-        self._history: deque[float] = deque(maxlen=max(1, int(round(self.params.prediction_horizon_s / self.params.period_s))))
+        self._history: deque[float] = deque(
+            maxlen=max(1, int(round(self.params.prediction_horizon_s / self.params.period_s)))
+        )
 
     def _universe(self, slip: float) -> float:
         s = min(max(slip, 0.0), self.params.slip_input_max)
@@ -670,10 +727,18 @@ class FuzzyMauer:
         gliss = avg if p.gliss_signal == "average" else lam
         applied = self._history[0] if len(self._history) == self._history.maxlen else 0.0
         state = self.logic.step(slip=gliss, slip_pred=pred, couple=self.couple, applied=applied)
-        out = self.rules.evaluate(gliss=self._universe(gliss), glpred=self._universe(pred), couple=self.couple,
-                                  state=state)
+        out = self.rules.evaluate(
+            gliss=self._universe(gliss),
+            glpred=self._universe(pred),
+            couple=self.couple,
+            state=state,
+        )
         self.fuzzy_out = out
-        full = p.rear_max_torque_nm if (p.rear_max_torque_nm > 0.0 and m.wheel.startswith("r")) else p.max_torque_nm
+        full = (
+            p.rear_max_torque_nm
+            if (p.rear_max_torque_nm > 0.0 and m.wheel.startswith("r"))
+            else p.max_torque_nm
+        )
         full *= self._state_scale[int(state)]
         self.full_scale_nm = full
         tq = quantise_torque(out / UNIVERSE_MAX * full, max_torque_nm=full, levels=p.levels)
@@ -692,8 +757,11 @@ class FuzzyMauer:
             "fuzzy_out": self.fuzzy_out,
             "torque_cmd_nm": self.torque_cmd_nm,
             "out_of_band_count": float(self.logic.count),
-            "torque_applied_nm": (self._history[0] if len(self._history) == self._history.maxlen else 0.0)
-            / UNIVERSE_MAX * self.params.max_torque_nm,
+            "torque_applied_nm": (
+                self._history[0] if len(self._history) == self._history.maxlen else 0.0
+            )
+            / UNIVERSE_MAX
+            * self.params.max_torque_nm,
             "active": self.active,
         }
 
@@ -777,10 +845,14 @@ MAUER_PI_FULL_CAR: dict[str, object] = {
 """``mauer_pi``'s ``full_car`` preset (why each value: docs/tuning.md, "mauer1995")."""
 
 
-@register("mauer_pi",
-          description="Mauer's comparison: discrete PI on slip (reference 8 %), torque output 0-1500 N m",
-          paper="Mauer 1995, IEEE Trans. Fuzzy Systems 3(4), sec. VI (seed 002)", params=MauerPiParams,
-          coordinator=AbsCoordinator, presets={"full_car": MAUER_PI_FULL_CAR})
+@register(
+    "mauer_pi",
+    description="Mauer's comparison: discrete PI on slip (reference 8 %), torque output 0-1500 N m",
+    paper="Mauer 1995, IEEE Trans. Fuzzy Systems 3(4), sec. VI (seed 002)",
+    params=MauerPiParams,
+    coordinator=AbsCoordinator,
+    presets={"full_car": MAUER_PI_FULL_CAR},
+)
 class MauerPi:
     """T = Kp (e + (1/Ti) sum e dt), e = slip_ref - slip, clamped to [0, max] with the integral
     clamped too (anti-windup)."""
@@ -788,8 +860,11 @@ class MauerPi:
     def __init__(self, params: MauerPiParams = MauerPiParams()) -> None:
         self.params = params
         self.period_s = params.period_s
-        self._sensor = _SlipSensor(noise_amplitude=params.noise_amplitude, noise_seed=params.noise_seed,
-                                   adapt_radius=params.adapt_radius)
+        self._sensor = _SlipSensor(
+            noise_amplitude=params.noise_amplitude,
+            noise_seed=params.noise_seed,
+            adapt_radius=params.adapt_radius,
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -828,5 +903,9 @@ class MauerPi:
         return TorqueDemand(torque_nm=tq)
 
     def internals(self) -> dict[str, float]:
-        return {"slip_measured": self.slip, "slip_true": self._sensor.true_slip,
-                "integral_nm": self.integral_nm, "torque_cmd_nm": self.torque_cmd_nm}
+        return {
+            "slip_measured": self.slip,
+            "slip_true": self._sensor.true_slip,
+            "integral_nm": self.integral_nm,
+            "torque_cmd_nm": self.torque_cmd_nm,
+        }

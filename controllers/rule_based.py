@@ -174,9 +174,14 @@ class RuleBasedAbs:
         self._n_recover = periods(p.recover_hold_s, p.period_s)
         self._n_dump = max(1, periods(p.dump_pulse_s, p.period_s))
         self._n_wait = periods(p.dump_wait_s, p.period_s)
-        self._first = (periods(p.first_step_increase_s, p.period_s), periods(p.first_step_hold_s, p.period_s))
+        self._first = (
+            periods(p.first_step_increase_s, p.period_s),
+            periods(p.first_step_hold_s, p.period_s),
+        )
         self._later = (periods(p.step_increase_s, p.period_s), periods(p.step_hold_s, p.period_s))
-        self._alpha = 1.0 if p.accel_filter_s <= 0.0 else 1.0 - math.exp(-p.period_s / p.accel_filter_s)
+        self._alpha = (
+            1.0 if p.accel_filter_s <= 0.0 else 1.0 - math.exp(-p.period_s / p.accel_filter_s)
+        )
         self._radius = RollingRadiusAdaptation(enabled=p.adapt_radius)
         self._pulser = Pulser(*self._first)
         self.reset()
@@ -194,8 +199,12 @@ class RuleBasedAbs:
 
     def internals(self) -> dict[str, float]:
         """Named numbers for logs: Bosch phase number, cycle count, slip [-], wheel accel [m/s^2]."""
-        return {"phase": float(self.phase), "cycle": float(self.cycle), "slip": self.slip,
-                "wheel_accel_mps2": self.wheel_accel_mps2}
+        return {
+            "phase": float(self.phase),
+            "cycle": float(self.cycle),
+            "slip": self.slip,
+            "wheel_accel_mps2": self.wheel_accel_mps2,
+        }
 
     def _enter(self, phase: Phase) -> None:
         if phase == Phase.DUMP and self.phase not in (Phase.DUMP_WAIT, Phase.HOLD_RECOVER):
@@ -209,8 +218,12 @@ class RuleBasedAbs:
 
     def step(self, m: WheelMeasurement) -> BrakeCommand:
         p = self.params
-        self._radius.observe(reference_speed_mps=m.reference_speed_mps, wheel_speed_radps=m.wheel_speed_radps,
-                             nominal_radius_m=m.wheel_radius_m, wheel_pressure_pa=m.wheel_pressure_pa)
+        self._radius.observe(
+            reference_speed_mps=m.reference_speed_mps,
+            wheel_speed_radps=m.wheel_speed_radps,
+            nominal_radius_m=m.wheel_radius_m,
+            wheel_pressure_pa=m.wheel_pressure_pa,
+        )
         v_w = m.wheel_speed_radps * self._radius.radius_m(m.wheel_radius_m)
         v_ref = m.reference_speed_mps
         # Peripheral acceleration: difference quotient over the sample, then a first-order low-pass.
@@ -220,7 +233,9 @@ class RuleBasedAbs:
             dt = m.t_s - self._t_prev
             a_raw = (v_w - self._v_prev) / dt if dt > 0.0 else self.wheel_accel_mps2
         self._v_prev, self._t_prev = v_w, m.t_s
-        a = self.wheel_accel_mps2 = self.wheel_accel_mps2 + self._alpha * (a_raw - self.wheel_accel_mps2)
+        a = self.wheel_accel_mps2 = self.wheel_accel_mps2 + self._alpha * (
+            a_raw - self.wheel_accel_mps2
+        )
         lam = self.slip = (v_ref - v_w) / v_ref if v_ref > 0.1 else 0.0
 
         if self.phase == Phase.STANDSTILL:
@@ -228,7 +243,11 @@ class RuleBasedAbs:
         if v_ref < p.off_speed_mps:
             self.phase = Phase.STANDSTILL
             return None
-        minus_a, plus_a, plus_big_a = -p.decel_threshold_mps2, p.accel_threshold_mps2, p.accel_high_threshold_mps2
+        minus_a, plus_a, plus_big_a = (
+            -p.decel_threshold_mps2,
+            p.accel_threshold_mps2,
+            p.accel_high_threshold_mps2,
+        )
         lam1, gate, deep = p.slip_threshold, p.decel_slip_gate, p.deep_slip
         ph = self.phase
         self._k_phase += 1
@@ -268,7 +287,9 @@ class RuleBasedAbs:
                 # Low mu: no re-acceleration past +a in time. Still slipping: reduce further.
                 self._enter(Phase.DUMP if lam > lam1 else Phase.BUILD_STEP)
             if self.phase == Phase.HOLD_RECOVER and k >= self._n_recover and lam > deep:
-                self._enter(Phase.DUMP)  # low mu: re-accelerating, but too slowly to leave deep slip
+                self._enter(
+                    Phase.DUMP
+                )  # low mu: re-accelerating, but too slowly to leave deep slip
         elif ph == Phase.BUILD_FAST:
             if a < plus_big_a:
                 self._enter(Phase.HOLD_ACCEL)
@@ -290,8 +311,11 @@ class RuleBasedAbs:
         return _COMMAND[ph]
 
 
-register("rule_based",
-         description="Bosch-style rule-based ABS cycle (-a, +a, +A, lambda_1; hold / dump / stepped re-apply) "
-                     "with rear select-low and front yaw-moment build-up delay",
-         paper="Bosch Automotive Handbook, ABS control cycle; docs/reference.md 'Classic Bosch ABS cycle'",
-         params=RuleBasedParams, coordinator=AbsCoordinator)(RuleBasedAbs)
+register(
+    "rule_based",
+    description="Bosch-style rule-based ABS cycle (-a, +a, +A, lambda_1; hold / dump / stepped re-apply) "
+    "with rear select-low and front yaw-moment build-up delay",
+    paper="Bosch Automotive Handbook, ABS control cycle; docs/reference.md 'Classic Bosch ABS cycle'",
+    params=RuleBasedParams,
+    coordinator=AbsCoordinator,
+)(RuleBasedAbs)

@@ -33,7 +33,14 @@ from abs_mj.interfaces import (
 )
 from abs_mj.validation import check_bool, check_choice, check_range
 
-__all__ = ["ConstantSlip", "ConstantSlipParams", "OracleParams", "OracleSlip", "PiSlip", "PiSlipParams"]
+__all__ = [
+    "ConstantSlip",
+    "ConstantSlipParams",
+    "OracleParams",
+    "OracleSlip",
+    "PiSlip",
+    "PiSlipParams",
+]
 
 BAR_PA = 1.0e5
 OUTPUTS = ("pressure", "torque")
@@ -52,8 +59,17 @@ class _SlipSensing:
     """Shared front end: wheel circumferential speed (with rolling-radius adaptation), slip against
     the chosen reference, filtered peripheral acceleration, and the engage / switch-off logic."""
 
-    def __init__(self, *, period_s: float, adapt_radius: bool, engage_slip: float, engage_decel_mps2: float,
-                 off_speed_mps: float, use_true_speed: bool = False, accel_filter_s: float = 0.008) -> None:
+    def __init__(
+        self,
+        *,
+        period_s: float,
+        adapt_radius: bool,
+        engage_slip: float,
+        engage_decel_mps2: float,
+        off_speed_mps: float,
+        use_true_speed: bool = False,
+        accel_filter_s: float = 0.008,
+    ) -> None:
         self.period_s = period_s
         self.engage_slip = engage_slip
         self.engage_decel = engage_decel_mps2
@@ -66,8 +82,13 @@ class _SlipSensing:
     @classmethod
     def of(cls, params: Any) -> _SlipSensing:
         """The front end configured from a params dataclass with the shared sensing fields."""
-        return cls(period_s=params.period_s, adapt_radius=params.adapt_radius, engage_slip=params.engage_slip,
-                   engage_decel_mps2=params.engage_decel_mps2, off_speed_mps=params.off_speed_mps)
+        return cls(
+            period_s=params.period_s,
+            adapt_radius=params.adapt_radius,
+            engage_slip=params.engage_slip,
+            engage_decel_mps2=params.engage_decel_mps2,
+            off_speed_mps=params.off_speed_mps,
+        )
 
     def reset(self) -> None:
         self.active = False
@@ -84,8 +105,12 @@ class _SlipSensing:
         v_ref = m.reference_speed_mps
         if self.use_true_speed and m.vehicle_speed_mps is not None:
             v_ref = m.vehicle_speed_mps
-        self.radius.observe(reference_speed_mps=v_ref, wheel_speed_radps=m.wheel_speed_radps,
-                            nominal_radius_m=m.wheel_radius_m, wheel_pressure_pa=m.wheel_pressure_pa)
+        self.radius.observe(
+            reference_speed_mps=v_ref,
+            wheel_speed_radps=m.wheel_speed_radps,
+            nominal_radius_m=m.wheel_radius_m,
+            wheel_pressure_pa=m.wheel_pressure_pa,
+        )
         v_w = m.wheel_speed_radps * self.radius.radius_m(m.wheel_radius_m)
         if self._v_prev is not None and m.t_s > self._t_prev:
             a_raw = (v_w - self._v_prev) / (m.t_s - self._t_prev)
@@ -100,7 +125,9 @@ class _SlipSensing:
             self.off = True  # near standstill the driver brakes through (latched until reset)
             self.active = False
             return False
-        if not self.active and (self.slip > self.engage_slip or self.wheel_accel_mps2 < -self.engage_decel):
+        if not self.active and (
+            self.slip > self.engage_slip or self.wheel_accel_mps2 < -self.engage_decel
+        ):
             self.active = True
         return self.active
 
@@ -153,12 +180,23 @@ class PiSlipParams:
     """Learn the rolling radius from the first free-rolling samples."""
 
     def __post_init__(self) -> None:
-        _check_ranges(self, {"period_s": (1e-4, 0.05), "target_slip": (0.01, 0.9), "kp_bar_per_mps": (0.0, 1e3),
-                             "min_error_speed_mps": (0.0, 100.0),
-                             "ti_s": (1e-3, 100.0), "rear_gain_factor": (0.01, 100.0),
-                             "torque_per_bar_nm": (0.1, 1e3), "max_torque_nm": (1.0, 1e5),
-                             "windup_margin_bar": (0.0, 250.0), "engage_slip": (0.0, 1.0),
-                             "engage_decel_mps2": (0.0, 1e3), "off_speed_mps": (0.0, 20.0)})
+        _check_ranges(
+            self,
+            {
+                "period_s": (1e-4, 0.05),
+                "target_slip": (0.01, 0.9),
+                "kp_bar_per_mps": (0.0, 1e3),
+                "min_error_speed_mps": (0.0, 100.0),
+                "ti_s": (1e-3, 100.0),
+                "rear_gain_factor": (0.01, 100.0),
+                "torque_per_bar_nm": (0.1, 1e3),
+                "max_torque_nm": (1.0, 1e5),
+                "windup_margin_bar": (0.0, 250.0),
+                "engage_slip": (0.0, 1.0),
+                "engage_decel_mps2": (0.0, 1e3),
+                "off_speed_mps": (0.0, 20.0),
+            },
+        )
         check_bool("PiSlipParams", "adapt_radius", self.adapt_radius)
         check_choice("PiSlipParams", "output", self.output, OUTPUTS)
 
@@ -167,7 +205,9 @@ class _Pid:
     """Positional PID in the output unit with clamping anti-windup (back-calculation to the
     limit) and derivative on the measurement, low-passed."""
 
-    def __init__(self, *, kp: float, ki: float, kd: float, period_s: float, d_filter_s: float) -> None:
+    def __init__(
+        self, *, kp: float, ki: float, kd: float, period_s: float, d_filter_s: float
+    ) -> None:
         self.kp, self.ki, self.kd, self.T = kp, ki, kd, period_s
         self._beta = 1.0 if d_filter_s <= 0.0 else 1.0 - math.exp(-period_s / d_filter_s)
         self.reset(0.0)
@@ -236,7 +276,11 @@ class PiSlip:
         return pid
 
     def internals(self) -> dict[str, float]:
-        return {"slip": self._sense.slip, "active": float(self._sense.active), "demand": self.demand}
+        return {
+            "slip": self._sense.slip,
+            "active": float(self._sense.active),
+            "demand": self.demand,
+        }
 
     def step(self, m: WheelMeasurement) -> BrakeCommand:
         p = self.params
@@ -265,10 +309,14 @@ PI_SLIP_FULL_CAR = {
 }
 """pi_slip's full-car preset (the paper values stay the defaults, for Mauer's quarter car)."""
 
-register("pi_slip",
-         description="Discrete PI slip controller (speed-scaled error, anti-windup), pressure or torque demand",
-         paper="Mauer 1995 (PI comparison controller, 5 ms sampling, 35 ms delay)", params=PiSlipParams,
-         coordinator=AbsCoordinator, presets={"full_car": PI_SLIP_FULL_CAR})(PiSlip)
+register(
+    "pi_slip",
+    description="Discrete PI slip controller (speed-scaled error, anti-windup), pressure or torque demand",
+    paper="Mauer 1995 (PI comparison controller, 5 ms sampling, 35 ms delay)",
+    params=PiSlipParams,
+    coordinator=AbsCoordinator,
+    presets={"full_car": PI_SLIP_FULL_CAR},
+)(PiSlip)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -309,11 +357,22 @@ class ConstantSlipParams:
     peak every bar left in the cylinder slows the recovery (as RuleBasedParams.deep_slip)."""
 
     def __post_init__(self) -> None:
-        _check_ranges(self, {"period_s": (1e-4, 0.05), "target_slip": (0.01, 0.9), "band": (0.0, 0.5),
-                             "engage_slip": (0.0, 1.0), "engage_decel_mps2": (0.0, 1e3),
-                             "off_speed_mps": (0.0, 20.0), "increase_pulse_s": (0.0, 0.5),
-                             "increase_hold_s": (0.0, 0.5), "decrease_pulse_s": (0.0, 0.5),
-                             "decrease_hold_s": (0.0, 0.5), "deep_slip": (0.0, 1.0)})
+        _check_ranges(
+            self,
+            {
+                "period_s": (1e-4, 0.05),
+                "target_slip": (0.01, 0.9),
+                "band": (0.0, 0.5),
+                "engage_slip": (0.0, 1.0),
+                "engage_decel_mps2": (0.0, 1e3),
+                "off_speed_mps": (0.0, 20.0),
+                "increase_pulse_s": (0.0, 0.5),
+                "increase_hold_s": (0.0, 0.5),
+                "decrease_pulse_s": (0.0, 0.5),
+                "decrease_hold_s": (0.0, 0.5),
+                "deep_slip": (0.0, 1.0),
+            },
+        )
         check_bool("ConstantSlipParams", "adapt_radius", self.adapt_radius)
 
 
@@ -324,13 +383,23 @@ class ConstantSlip:
 
     def __init__(self, params: ConstantSlipParams = ConstantSlipParams()) -> None:
         if not isinstance(params, ConstantSlipParams):
-            raise ParameterError(f"ConstantSlip.params: must be a ConstantSlipParams, got {params!r}")
+            raise ParameterError(
+                f"ConstantSlip.params: must be a ConstantSlipParams, got {params!r}"
+            )
         self.params = params
         self.period_s = params.period_s
         self._sense = _SlipSensing.of(params)
         p = params
-        self._trains = {+1: (max(1, periods(p.increase_pulse_s, p.period_s)), periods(p.increase_hold_s, p.period_s)),
-                        -1: (max(1, periods(p.decrease_pulse_s, p.period_s)), periods(p.decrease_hold_s, p.period_s))}
+        self._trains = {
+            +1: (
+                max(1, periods(p.increase_pulse_s, p.period_s)),
+                periods(p.increase_hold_s, p.period_s),
+            ),
+            -1: (
+                max(1, periods(p.decrease_pulse_s, p.period_s)),
+                periods(p.decrease_hold_s, p.period_s),
+            ),
+        }
         self.reset()
 
     def reset(self) -> None:
@@ -385,9 +454,14 @@ CONSTANT_SLIP_FULL_CAR = {
 }
 """constant_slip's full-car preset (its defaults stay the plain full-rate bang-bang)."""
 
-register("constant_slip", description="Bang-bang constant-slip tracker with a hold band (valve commands)",
-         paper="baseline", params=ConstantSlipParams, coordinator=AbsCoordinator,
-         presets={"full_car": CONSTANT_SLIP_FULL_CAR})(ConstantSlip)
+register(
+    "constant_slip",
+    description="Bang-bang constant-slip tracker with a hold band (valve commands)",
+    paper="baseline",
+    params=ConstantSlipParams,
+    coordinator=AbsCoordinator,
+    presets={"full_car": CONSTANT_SLIP_FULL_CAR},
+)(ConstantSlip)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -429,12 +503,24 @@ class OracleParams:
     """Below this speed [m/s] the driver brakes through (as the real controllers)."""
 
     def __post_init__(self) -> None:
-        _check_ranges(self, {"period_s": (1e-4, 0.05), "max_target_slip": (0.01, 1.0), "target_offset": (-0.5, 0.5),
-                             "target_fraction": (0.1, 1.5),
-                             "kp_bar_per_mps": (0.0, 1e3), "ti_s": (1e-3, 100.0), "td_s": (0.0, 1.0),
-                             "d_filter_s": (0.0, 1.0), "rear_gain_factor": (0.01, 100.0),
-                             "windup_margin_bar": (0.0, 250.0), "engage_slip": (0.0, 1.0),
-                             "engage_decel_mps2": (0.0, 1e3), "off_speed_mps": (0.0, 20.0)})
+        _check_ranges(
+            self,
+            {
+                "period_s": (1e-4, 0.05),
+                "max_target_slip": (0.01, 1.0),
+                "target_offset": (-0.5, 0.5),
+                "target_fraction": (0.1, 1.5),
+                "kp_bar_per_mps": (0.0, 1e3),
+                "ti_s": (1e-3, 100.0),
+                "td_s": (0.0, 1.0),
+                "d_filter_s": (0.0, 1.0),
+                "rear_gain_factor": (0.01, 100.0),
+                "windup_margin_bar": (0.0, 250.0),
+                "engage_slip": (0.0, 1.0),
+                "engage_decel_mps2": (0.0, 1e3),
+                "off_speed_mps": (0.0, 20.0),
+            },
+        )
 
 
 class OracleSlip:
@@ -449,9 +535,14 @@ class OracleSlip:
             raise ParameterError(f"OracleSlip.params: must be an OracleParams, got {params!r}")
         self.params = params
         self.period_s = params.period_s
-        self._sense = _SlipSensing(period_s=params.period_s, adapt_radius=True, engage_slip=1.0,
-                                   engage_decel_mps2=params.engage_decel_mps2,
-                                   off_speed_mps=params.off_speed_mps, use_true_speed=True)
+        self._sense = _SlipSensing(
+            period_s=params.period_s,
+            adapt_radius=True,
+            engage_slip=1.0,
+            engage_decel_mps2=params.engage_decel_mps2,
+            off_speed_mps=params.off_speed_mps,
+            use_true_speed=True,
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -470,8 +561,12 @@ class OracleSlip:
     def step(self, m: WheelMeasurement) -> BrakeCommand:
         p = self.params
         if m.true_optimal_slip is None:
-            raise ParameterError("oracle: the run loop did not supply true_optimal_slip (needs_truth)")
-        target = min(p.max_target_slip, max(0.0, p.target_fraction * m.true_optimal_slip + p.target_offset))
+            raise ParameterError(
+                "oracle: the run loop did not supply true_optimal_slip (needs_truth)"
+            )
+        target = min(
+            p.max_target_slip, max(0.0, p.target_fraction * m.true_optimal_slip + p.target_offset)
+        )
         self.target = target
         s = self._sense
         s.engage_slip = p.engage_slip * target
@@ -480,7 +575,9 @@ class OracleSlip:
         if self._pid is None:
             scale = BAR_PA * (p.rear_gain_factor if m.wheel.startswith("r") else 1.0)
             kp = p.kp_bar_per_mps * scale
-            self._pid = _Pid(kp=kp, ki=kp / p.ti_s, kd=kp * p.td_s, period_s=p.period_s, d_filter_s=p.d_filter_s)
+            self._pid = _Pid(
+                kp=kp, ki=kp / p.ti_s, kd=kp * p.td_s, period_s=p.period_s, d_filter_s=p.d_filter_s
+            )
             self._pid.reset(m.wheel_pressure_pa)
         error = s.v_ref * (s.slip - target)
         # derivative on -v_w: a wheel slowing down (slip rising) must lower the output
@@ -490,7 +587,12 @@ class OracleSlip:
         return PressureDemand(pressure_pa=u)
 
 
-register("oracle", description="Reference: PID on 0.75 x the true optimal slip against the true speed (needs truth); "
-                                "a practical bound, not a strict one (on snow, controllers that sit right of the flat "
-                                "peak stop shorter)",
-         paper="reference bound (not realisable)", params=OracleParams, coordinator=AbsCoordinator)(OracleSlip)
+register(
+    "oracle",
+    description="Reference: PID on 0.75 x the true optimal slip against the true speed (needs truth); "
+    "a practical bound, not a strict one (on snow, controllers that sit right of the flat "
+    "peak stop shorter)",
+    paper="reference bound (not realisable)",
+    params=OracleParams,
+    coordinator=AbsCoordinator,
+)(OracleSlip)

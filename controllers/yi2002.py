@@ -139,8 +139,15 @@ def predict(theta: Sequence[float], slip: float, speed_mps: float) -> float:
     return sum(ui * ti for ui, ti in zip(u, theta))
 
 
-def paa_step(theta: Sequence[float], gains: Sequence[float], *, slip: float, speed_mps: float,
-             mu: float, dt_s: float) -> tuple[list[float], float]:
+def paa_step(
+    theta: Sequence[float],
+    gains: Sequence[float],
+    *,
+    slip: float,
+    speed_mps: float,
+    mu: float,
+    dt_s: float,
+) -> tuple[list[float], float]:
     """One period of Yi's PAA, eq. (10): Theta_hat_dot = Gamma U^T (y - U Theta_hat), y = ln mu.
 
     Integrated exactly over ``dt_s`` with U and y held (zero-order hold): with q = U Gamma U^T the
@@ -155,12 +162,15 @@ def paa_step(theta: Sequence[float], gains: Sequence[float], *, slip: float, spe
     y_err = y - sum(ui * ti for ui, ti in zip(u, theta))  # Yi (10): y_tilde = y - y_hat (sure)
     q = sum(g * ui * ui for g, ui in zip(gains, u))  # U Gamma U^T
     k = dt_s if q * dt_s < 1e-9 else -math.expm1(-q * dt_s) / q
-    new = [ti + g * ui * y_err * k for ti, g, ui in zip(theta, gains, u)]  # Yi (10), exact ZOH (ours)
+    new = [
+        ti + g * ui * y_err * k for ti, g, ui in zip(theta, gains, u)
+    ]  # Yi (10), exact ZOH (ours)
     return new, y_err
 
 
-def lemma4_project(theta: Sequence[float], bound: Sequence[float], *, include_p4: bool = True
-                   ) -> list[float]:
+def lemma4_project(
+    theta: Sequence[float], bound: Sequence[float], *, include_p4: bool = True
+) -> list[float]:
     """Project an estimate onto the side of ``bound`` that Lemma 4 / Theorem 1 want (ours).
 
     Lemma 4 asks for Theta_tilde = Theta - Theta_hat with p1~ > 0, p2~ < 0, p3~ < 0, p5~ < 0 (and
@@ -182,9 +192,15 @@ def lemma4_project(theta: Sequence[float], bound: Sequence[float], *, include_p4
     return t
 
 
-def lemma4_conditions(theta_true: Sequence[float], theta0: Sequence[float], gains: Sequence[float],
-                      *, initial_slip: float, speed_mps: float, slip_peak: float | None = None
-                      ) -> dict[str, float | bool]:
+def lemma4_conditions(
+    theta_true: Sequence[float],
+    theta0: Sequence[float],
+    gains: Sequence[float],
+    *,
+    initial_slip: float,
+    speed_mps: float,
+    slip_peak: float | None = None,
+) -> dict[str, float | bool]:
     """Check Yi's conditions on the initial estimate and the gains (Lemma 3, Lemma 4, Theorem 2).
 
     theta_true: the true Theta (e.g. Table I, or the eq. (8) fit of the road); theta0: Theta_hat(0);
@@ -206,9 +222,11 @@ def lemma4_conditions(theta_true: Sequence[float], theta0: Sequence[float], gain
     out["ratio"] = e[2] != 0.0 and e[1] / e[2] < p2 / p3
     g1, g2, g3, g4 = gains[0], gains[1], gains[2], gains[3]
     a4 = abs(e[3])
-    terms = [g1 * a4 / (abs(e[0]) * ll) if e[0] else math.inf,
-             g2 * lam * a4 / (abs(e[1]) * ll) if e[1] else math.inf,
-             g3 * lam * a4 / abs(e[2]) if e[2] else math.inf]
+    terms = [
+        g1 * a4 / (abs(e[0]) * ll) if e[0] else math.inf,
+        g2 * lam * a4 / (abs(e[1]) * ll) if e[1] else math.inf,
+        g3 * lam * a4 / abs(e[2]) if e[2] else math.inf,
+    ]
     out["gamma4_min"] = max(terms)  # Lemma 4 (37), form from the proof, case 2 (moderately sure)
     out["gamma4"] = g4 >= out["gamma4_min"]
     # Lemma 3 (36): (gamma_3 / gamma_2) |ln lambda_m| >= max(1, p3~(0) / p2~(0)) (moderately sure)
@@ -217,8 +235,12 @@ def lemma4_conditions(theta_true: Sequence[float], theta0: Sequence[float], gain
     # Lemma 3 (32), (33), (35) with delta = P_max (1 + lambda_m + lambda_m ln lambda_m) (moderately sure)
     delta = max(abs(x) for x in e[:4]) * (1.0 + lm + lm * math.log(lm))
     l2 = math.log(lm) ** 2
-    out["lemma3_gains"] = (delta > 0.0 and g1 <= abs(e[0]) * l2 / delta and g2 <= abs(e[1]) * l2 / (delta * lm)
-                           and g4 > 1.0)
+    out["lemma3_gains"] = (
+        delta > 0.0
+        and g1 <= abs(e[0]) * l2 / delta
+        and g2 <= abs(e[1]) * l2 / (delta * lm)
+        and g4 > 1.0
+    )
     out["lemma4"] = bool(out["signs"] and out["ratio"] and out["gamma4"])
     # Theorem 2 (38): p1~ - p5~ v - p4~ (1 - ln lambda_m) - p3~ lambda_m >= 0 (fairly sure)
     out["theorem2_margin"] = e[0] - e[4] * speed_mps - e[3] * (1.0 - math.log(lm)) - e[2] * lm
@@ -228,9 +250,22 @@ def lemma4_conditions(theta_true: Sequence[float], theta0: Sequence[float], gain
     return out
 
 
-def pressure_law(*, mb: float, mu: float, speed_mps: float, s_tilde: float, slip_peak: float,
-                 accel_mps2: float, a: float, b: float, c: float, d: float, e: float, xi: float,
-                 slip_rate: float = 0.0) -> tuple[float, float]:
+def pressure_law(
+    *,
+    mb: float,
+    mu: float,
+    speed_mps: float,
+    s_tilde: float,
+    slip_peak: float,
+    accel_mps2: float,
+    a: float,
+    b: float,
+    c: float,
+    d: float,
+    e: float,
+    xi: float,
+    slip_rate: float = 0.0,
+) -> tuple[float, float]:
     """Yi eq. (14): P_b = (M_b / e) X, X = (a + c) mu + b + d v^2 - xi s_tilde + lambda_m v_dot.
 
     With K_b M_b = 1, (6) becomes s_tilde_dot = -xi s_tilde (sure).  ``slip_rate`` adds
@@ -385,7 +420,16 @@ class YiAdaptiveParams(_YiVehicleParams):
     def __post_init__(self) -> None:
         super().__post_init__()
         o = type(self).__name__
-        for nm in ("ln_p1_0", "p2_0", "p3_0", "p4_0", "bound_ln_p1", "bound_p2", "bound_p3", "bound_p4"):
+        for nm in (
+            "ln_p1_0",
+            "p2_0",
+            "p3_0",
+            "p4_0",
+            "bound_ln_p1",
+            "bound_p2",
+            "bound_p3",
+            "bound_p4",
+        ):
             check_range(o, nm, getattr(self, nm), -100.0, 100.0)
         for nm in ("p5_0", "bound_p5"):
             check_range(o, nm, getattr(self, nm), -1.0, 1.0)
@@ -434,7 +478,9 @@ class YiIdealPeakSlipParams(_YiVehicleParams):
         check_range(o, "kb_rear_nm_per_pa", self.kb_rear_nm_per_pa, 0.0, 1.0)
 
     def kb(self, rear: bool) -> float:
-        return self.kb_rear_nm_per_pa if rear and self.kb_rear_nm_per_pa > 0.0 else self.kb_nm_per_pa
+        return (
+            self.kb_rear_nm_per_pa if rear and self.kb_rear_nm_per_pa > 0.0 else self.kb_nm_per_pa
+        )
 
 
 # ------------------------------------------------------------------------------------------------
@@ -498,8 +544,12 @@ class _YiBase:
         self.v = v
         r_w = p.wheel_radius_m
         if p.adapt_radius:  # the learnt rolling radius on the reference speed's calibration (ours)
-            self.radius.observe(reference_speed_mps=v, wheel_speed_radps=m.wheel_speed_radps,
-                                nominal_radius_m=m.wheel_radius_m, wheel_pressure_pa=m.wheel_pressure_pa)
+            self.radius.observe(
+                reference_speed_mps=v,
+                wheel_speed_radps=m.wheel_speed_radps,
+                nominal_radius_m=m.wheel_radius_m,
+                wheel_pressure_pa=m.wheel_pressure_pa,
+            )
             r_w = self.radius.radius_m(m.wheel_radius_m)
         self.s = v - r_w * m.wheel_speed_radps  # Yi (3): s = v - R omega (certain)
         self.slip = self.s / v if v > 1e-3 else 0.0  # Yi: lambda = s / v (certain)
@@ -509,26 +559,47 @@ class _YiBase:
         self.rear = self._is_rear(m)
         if p.normal_load_rear_n > 0.0 or p.load_transfer_n_per_mps2 > 0.0:
             r = p.wheel_radius_m
-            self.a = r * r * self._normal_load(m) / p.wheel_inertia_kgm2  # Yi (6) with this wheel's N (ours)
+            self.a = (
+                r * r * self._normal_load(m) / p.wheel_inertia_kgm2
+            )  # Yi (6) with this wheel's N (ours)
         return not (first and p.accel_source == "speed")
 
     def _pressure(self, mb: float, slip_peak: float, slip_rate: float = 0.0) -> float:
         p = self.params
         self.slip_peak = slip_peak
         self.s_tilde = self.s - slip_peak * self.v  # Yi (13): s_tilde = s - lambda_m v (sure)
-        pb, x = pressure_law(mb=mb, mu=max(self.mu, 0.0), speed_mps=self.v, s_tilde=self.s_tilde,
-                             slip_peak=slip_peak, accel_mps2=self.accel, a=self.a, b=p.b_mps2,
-                             c=p.g_mps2, d=p.drag_per_mass_per_m, e=self.e, xi=p.xi,
-                             slip_rate=slip_rate)  # Yi (14) (sure)
+        pb, x = pressure_law(
+            mb=mb,
+            mu=max(self.mu, 0.0),
+            speed_mps=self.v,
+            s_tilde=self.s_tilde,
+            slip_peak=slip_peak,
+            accel_mps2=self.accel,
+            a=self.a,
+            b=p.b_mps2,
+            c=p.g_mps2,
+            d=p.drag_per_mass_per_m,
+            e=self.e,
+            xi=p.xi,
+            slip_rate=slip_rate,
+        )  # Yi (14) (sure)
         self.x = x
         self.saturated = pb <= 0.0 or pb >= p.max_pressure_pa
         self.pressure_pa = min(max(pb, 0.0), p.max_pressure_pa)
         return self.pressure_pa
 
     def internals(self) -> dict[str, float]:
-        return {"speed_mps": self.v, "rel_speed_mps": self.s, "slip": self.slip, "accel_mps2": self.accel,
-                "mu_meas": self.mu, "s_tilde_mps": self.s_tilde, "slip_peak_target": self.slip_peak,
-                "pressure_cmd_pa": self.pressure_pa, "x_mps2": self.x}
+        return {
+            "speed_mps": self.v,
+            "rel_speed_mps": self.s,
+            "slip": self.slip,
+            "accel_mps2": self.accel,
+            "mu_meas": self.mu,
+            "s_tilde_mps": self.s_tilde,
+            "slip_peak_target": self.slip_peak,
+            "pressure_cmd_pa": self.pressure_pa,
+            "x_mps2": self.x,
+        }
 
 
 _FULL_CAR_VEHICLE = {
@@ -569,11 +640,15 @@ YI_IDEAL_FULL_CAR = {
 """``yi_ideal_peak_slip``'s ``full_car`` preset."""
 
 
-@register("yi_adaptive",
-          description="Yi 2002: on-line log-linear friction identification (PAA), peak slip capped at 0.45, "
-                      "pressure law (14) with adaptive brake gain (18); underestimates peak friction",
-          paper=PAPER, params=YiAdaptiveParams, coordinator=AbsCoordinator,
-          presets={"full_car": YI_ADAPTIVE_FULL_CAR})
+@register(
+    "yi_adaptive",
+    description="Yi 2002: on-line log-linear friction identification (PAA), peak slip capped at 0.45, "
+    "pressure law (14) with adaptive brake gain (18); underestimates peak friction",
+    paper=PAPER,
+    params=YiAdaptiveParams,
+    coordinator=AbsCoordinator,
+    presets={"full_car": YI_ADAPTIVE_FULL_CAR},
+)
 class YiAdaptive(_YiBase):
     """Per-wheel adaptive emergency braking of Yi et al. 2002 (sec. III-V); returns PressureDemand."""
 
@@ -601,7 +676,9 @@ class YiAdaptive(_YiBase):
         self.y_err = 0.0
         self.adapting = False
         self._t0: float | None = None
-        self.slip_peak_est, self.mu_peak_est = yi_peak(self.theta, speed_mps=0.0, slip_limit=p.slip_limit)
+        self.slip_peak_est, self.mu_peak_est = yi_peak(
+            self.theta, speed_mps=0.0, slip_limit=p.slip_limit
+        )
 
     def step(self, m: WheelMeasurement) -> BrakeCommand:
         p = self.params
@@ -617,15 +694,22 @@ class YiAdaptive(_YiBase):
         # mean over it, so it is paired with the slip at the middle of the period (ours).
         lam = 0.5 * (self.slip + self._slip_prev) if p.accel_source == "speed" else self.slip
         v_mid = v - 0.5 * self.accel * dt if p.accel_source == "speed" else v
-        self.adapting = (ready and v >= p.min_speed_mps and p.min_slip_adapt <= lam <= p.max_slip_adapt
-                         and self.mu >= p.min_mu_adapt)
+        self.adapting = (
+            ready
+            and v >= p.min_speed_mps
+            and p.min_slip_adapt <= lam <= p.max_slip_adapt
+            and self.mu >= p.min_mu_adapt
+        )
         if self.adapting:
-            self.theta, self.y_err = paa_step(self.theta, p.gains, slip=lam, speed_mps=v_mid, mu=self.mu,
-                                              dt_s=dt)  # Yi (10) (sure)
+            self.theta, self.y_err = paa_step(
+                self.theta, p.gains, slip=lam, speed_mps=v_mid, mu=self.mu, dt_s=dt
+            )  # Yi (10) (sure)
             if p.sign_projection:
                 self.theta = lemma4_project(self.theta, p.bound)  # ours (off by default)
         # Yi (11)-(12): peak slip and friction of the current estimate, slip capped at 0.45 (certain)
-        self.slip_peak_est, self.mu_peak_est = yi_peak(self.theta, speed_mps=v, slip_limit=p.slip_limit)
+        self.slip_peak_est, self.mu_peak_est = yi_peak(
+            self.theta, speed_mps=v, slip_limit=p.slip_limit
+        )
         target, rate = self.slip_peak_est, 0.0
         if p.excitation_slip > 0.0:  # optional dither for persistence of excitation (ours)
             if self._t0 is None:
@@ -638,24 +722,40 @@ class YiAdaptive(_YiBase):
         if ready and v >= p.min_speed_mps and not self.saturated:
             # Yi (18): M_b_hat_dot = -zeta s_tilde X (sign rebuilt from (15)-(17); sure); frozen while
             # the demand is clipped (anti-windup) and projected to keep M_b_hat > 0 (ours)
-            self.mb = min(max(self.mb - p.zeta * self.s_tilde * self.x * dt, self._mb_lo), self._mb_hi)
+            self.mb = min(
+                max(self.mb - p.zeta * self.s_tilde * self.x * dt, self._mb_lo), self._mb_hi
+            )
         return PressureDemand(pb)
 
     def internals(self) -> dict[str, float]:
         out = super().internals()
-        out.update({"theta1_ln_p1": self.theta[0], "theta2_p2": self.theta[1], "theta3_p3": self.theta[2],
-                    "theta4_p4": self.theta[3], "theta5_p5": self.theta[4],
-                    "slip_peak_est": self.slip_peak_est, "mu_peak_est": self.mu_peak_est,
-                    "kb_est_nm_per_pa": 1.0 / self.mb, "mb_est": self.mb, "y_err": self.y_err,
-                    "adapting": float(self.adapting)})
+        out.update(
+            {
+                "theta1_ln_p1": self.theta[0],
+                "theta2_p2": self.theta[1],
+                "theta3_p3": self.theta[2],
+                "theta4_p4": self.theta[3],
+                "theta5_p5": self.theta[4],
+                "slip_peak_est": self.slip_peak_est,
+                "mu_peak_est": self.mu_peak_est,
+                "kb_est_nm_per_pa": 1.0 / self.mb,
+                "mb_est": self.mb,
+                "y_err": self.y_err,
+                "adapting": float(self.adapting),
+            }
+        )
         return out
 
 
-@register("yi_ideal_peak_slip",
-          description="Reference bound for Yi 2002: pressure law (14) with the true peak slip (plant truth) "
-                      "and the true brake gain, no adaptation",
-          paper=PAPER + " (reference bound, not in the paper)", params=YiIdealPeakSlipParams,
-          coordinator=AbsCoordinator, presets={"full_car": YI_IDEAL_FULL_CAR})
+@register(
+    "yi_ideal_peak_slip",
+    description="Reference bound for Yi 2002: pressure law (14) with the true peak slip (plant truth) "
+    "and the true brake gain, no adaptation",
+    paper=PAPER + " (reference bound, not in the paper)",
+    params=YiIdealPeakSlipParams,
+    coordinator=AbsCoordinator,
+    presets={"full_car": YI_IDEAL_FULL_CAR},
+)
 class YiIdealPeakSlip(_YiBase):
     """Yi's law (14) tracking the road's true peak slip (``m.true_optimal_slip``) with M_b = 1/K_b."""
 
@@ -669,4 +769,6 @@ class YiIdealPeakSlip(_YiBase):
     def step(self, m: WheelMeasurement) -> BrakeCommand:
         self._measure(m)
         lm = m.true_optimal_slip if m.true_optimal_slip is not None else YI_SLIP_LIMIT
-        return PressureDemand(self._pressure(1.0 / self.params.kb(self.rear), lm))  # Yi (14), M_b known
+        return PressureDemand(
+            self._pressure(1.0 / self.params.kb(self.rear), lm)
+        )  # Yi (14), M_b known

@@ -22,10 +22,13 @@ FILES_DIR = Path(__file__).resolve().parent / "files"
 
 def _register_files() -> None:
     import tomllib
+
     for path in sorted(FILES_DIR.glob("*.toml")):
+
         def maker(path: Path = path) -> Mapping[str, Any]:
             with path.open("rb") as fh:
                 return tomllib.load(fh)
+
         with path.open("rb") as fh:
             tags = tuple(tomllib.load(fh).get("tags", ()))
         SUITE.register(path.stem, maker, tags)

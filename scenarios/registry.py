@@ -14,13 +14,18 @@ class Suite:
     def __init__(self) -> None:
         self._makers: dict[str, tuple[Callable[[], Mapping[str, Any]], tuple[str, ...]]] = {}
 
-    def add(self, name: str, *tags: str) -> Callable[[Callable[[], Mapping[str, Any]]], Callable[[], Mapping[str, Any]]]:
+    def add(
+        self, name: str, *tags: str
+    ) -> Callable[[Callable[[], Mapping[str, Any]]], Callable[[], Mapping[str, Any]]]:
         def deco(fn: Callable[[], Mapping[str, Any]]) -> Callable[[], Mapping[str, Any]]:
             self.register(name, fn, tags)
             return fn
+
         return deco
 
-    def register(self, name: str, fn: Callable[[], Mapping[str, Any]], tags: tuple[str, ...] = ()) -> None:
+    def register(
+        self, name: str, fn: Callable[[], Mapping[str, Any]], tags: tuple[str, ...] = ()
+    ) -> None:
         if name in self._makers:
             raise ValueError(f"scenario {name!r} registered twice")
         self._makers[name] = (fn, tuple(tags))
@@ -37,8 +42,10 @@ class Suite:
         except KeyError:
             close = difflib.get_close_matches(name, self.names(), n=5, cutoff=0.5)
             hint = f"did you mean {', '.join(close)}? " if close else ""
-            raise ScenarioError(f"unknown scenario {name!r}; {hint}`abs-mj list` shows all "
-                                f"{len(self._makers)} (or give a path to a .toml file)") from None
+            raise ScenarioError(
+                f"unknown scenario {name!r}; {hint}`abs-mj list` shows all "
+                f"{len(self._makers)} (or give a path to a .toml file)"
+            ) from None
         data = dict(fn())
         data.setdefault("name", name)
         data["tags"] = sorted(set(data.get("tags", [])) | set(tags))

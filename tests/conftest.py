@@ -32,8 +32,12 @@ def run_scenario(**sections: Any) -> RunResult:
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
-    parser.addoption("--runslow", action="store_true", default=False,
-                     help="also run the tests marked slow (the same as -m '')")
+    parser.addoption(
+        "--runslow",
+        action="store_true",
+        default=False,
+        help="also run the tests marked slow (the same as -m '')",
+    )
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -70,6 +74,7 @@ def pretend_native_missing(monkeypatch):
         monkeypatch.setattr(native, "_lib", None)
         monkeypatch.setattr(native, "_reason", "the native library _abs_native is not built (test)")
         monkeypatch.setattr(native, "warned", set())
+
     return apply
 
 
@@ -77,6 +82,7 @@ def _run_grid(names: Any, scenario_names: Any, speeds_kmh: Any = None) -> dict[t
     """Every controller on every named scenario (and every initial speed [km/h], if given):
     {(name, scenario): result}, or {(name, scenario, speed_kmh): result} with speeds."""
     from abs_mj import scenarios
+
     out: dict[tuple, RunResult] = {}
     for name in names:
         for scn in scenario_names:

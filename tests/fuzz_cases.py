@@ -99,19 +99,56 @@ def toml_dumps(data: Mapping[str, Any]) -> str:
 # ------------------------------------------------------------------------------------------------
 
 FULL_CAN = {
-    "enabled": True, "pace_realtime": False, "log_file": "", "fallback_scope": "all",
-    "bus": {"interface": "virtual", "channel": "", "bitrate": 500000, "python_can_config": False,
-            "rx_timeout_s": 0.05, "options": {}},
-    "sensor": {"wheel_speed_period_s": 0.01, "accel_period_s": 0.01, "latency_s": 0.001,
-               "wheel_speed_noise_kmh": 0.0, "accel_noise_mps2": 0.0, "yaw_rate_noise_dps": 0.0},
-    "hydraulic_unit": {"pressure_period_s": 0.01, "status_period_s": 0.02, "latency_s": 0.0,
-                       "command_stale_s": 0.0, "command_timeout_s": 0.05},
-    "controller": {"latency_s": 0.0, "stale_after_s": 0.0, "wheel_speed_timeout_s": 0.1,
-                   "accel_timeout_s": 0.1, "pressure_timeout_s": 0.1, "max_counter_delta": 4,
-                   "stuck_samples": 8, "stuck_min_decel_mps2": 1.0, "stuck_min_speed_mps": 1.0,
-                   "max_wheel_accel_mps2": 1000.0, "min_reference_wheels": 2},
-    "faults": {"messages": [], "start_s": 0.0, "end_s": 10.0, "drop_rate": 0.0, "burst_rate": 0.0,
-               "burst_frames": 5, "checksum_error_rate": 0.0, "counter_repeat_rate": 0.0},
+    "enabled": True,
+    "pace_realtime": False,
+    "log_file": "",
+    "fallback_scope": "all",
+    "bus": {
+        "interface": "virtual",
+        "channel": "",
+        "bitrate": 500000,
+        "python_can_config": False,
+        "rx_timeout_s": 0.05,
+        "options": {},
+    },
+    "sensor": {
+        "wheel_speed_period_s": 0.01,
+        "accel_period_s": 0.01,
+        "latency_s": 0.001,
+        "wheel_speed_noise_kmh": 0.0,
+        "accel_noise_mps2": 0.0,
+        "yaw_rate_noise_dps": 0.0,
+    },
+    "hydraulic_unit": {
+        "pressure_period_s": 0.01,
+        "status_period_s": 0.02,
+        "latency_s": 0.0,
+        "command_stale_s": 0.0,
+        "command_timeout_s": 0.05,
+    },
+    "controller": {
+        "latency_s": 0.0,
+        "stale_after_s": 0.0,
+        "wheel_speed_timeout_s": 0.1,
+        "accel_timeout_s": 0.1,
+        "pressure_timeout_s": 0.1,
+        "max_counter_delta": 4,
+        "stuck_samples": 8,
+        "stuck_min_decel_mps2": 1.0,
+        "stuck_min_speed_mps": 1.0,
+        "max_wheel_accel_mps2": 1000.0,
+        "min_reference_wheels": 2,
+    },
+    "faults": {
+        "messages": [],
+        "start_s": 0.0,
+        "end_s": 10.0,
+        "drop_rate": 0.0,
+        "burst_rate": 0.0,
+        "burst_frames": 5,
+        "checksum_error_rate": 0.0,
+        "counter_repeat_rate": 0.0,
+    },
 }
 
 
@@ -189,16 +226,21 @@ def copy_of(m: Mapping[str, Any]) -> dict[str, Any]:
 
 @dataclass
 class Case:
-    kind: str           # "scenario", "log" or "frames"
+    kind: str  # "scenario", "log" or "frames"
     category: str
-    label: str          # what was done (short, shown as the example input)
-    expect: str         # "reject" (must fail cleanly), "accept" or "either"
+    label: str  # what was done (short, shown as the example input)
+    expect: str  # "reject" (must fail cleanly), "accept" or "either"
     make: Callable[[Path], Any] = field(repr=False)
     """Writes the input under a folder and returns what the runner needs (a path, or a sequence)."""
 
 
-def _file_case(category: str, label: str, expect: str, content: bytes | str | Mapping[str, Any],
-               name: str = "s.toml") -> Case:
+def _file_case(
+    category: str,
+    label: str,
+    expect: str,
+    content: bytes | str | Mapping[str, Any],
+    name: str = "s.toml",
+) -> Case:
     def make(tmp: Path) -> Path:
         p = tmp / name
         p.parent.mkdir(parents=True, exist_ok=True)
@@ -207,6 +249,7 @@ def _file_case(category: str, label: str, expect: str, content: bytes | str | Ma
             data = toml_dumps(data)
         p.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
         return p
+
     return Case("scenario", category, label, expect, make)
 
 
@@ -227,8 +270,13 @@ def _ranges() -> dict[tuple[str, ...], tuple[float, float]]:
     try:
         from abs_mj.can_bridge import config as cc
 
-        for sect, table in (("bus", cc._BUS), ("sensor", cc._SENSOR), ("hydraulic_unit", cc._HU),
-                            ("controller", cc._CTRL), ("faults", cc._FAULTS)):
+        for sect, table in (
+            ("bus", cc._BUS),
+            ("sensor", cc._SENSOR),
+            ("hydraulic_unit", cc._HU),
+            ("controller", cc._CTRL),
+            ("faults", cc._FAULTS),
+        ):
             for key, (_, rng) in table.items():
                 if isinstance(rng, tuple) and len(rng) == 2 and not isinstance(rng[0], str):
                     SCHEMA_RANGES[("can", sect, key)] = (float(rng[0]), float(rng[1]))
@@ -237,14 +285,33 @@ def _ranges() -> dict[tuple[str, ...], tuple[float, float]]:
     return SCHEMA_RANGES
 
 
-SECTIONS = ("vehicle", "road", "surfaces", "tyre", "aero", "brakes", "driver", "controller", "sim",
-            "metrics", "can")
-SUBTABLES = (("road", "friction"), ("road", "height"), ("controller", "params"),
-             ("controller", "coordinator"), ("can", "bus"), ("can", "bus", "options"),
-             ("can", "sensor"),
-             ("can", "hydraulic_unit"), ("can", "controller"), ("can", "faults"),
-             ("can", "controllers"),
-             ("can", "faults", "sensor"))
+SECTIONS = (
+    "vehicle",
+    "road",
+    "surfaces",
+    "tyre",
+    "aero",
+    "brakes",
+    "driver",
+    "controller",
+    "sim",
+    "metrics",
+    "can",
+)
+SUBTABLES = (
+    ("road", "friction"),
+    ("road", "height"),
+    ("controller", "params"),
+    ("controller", "coordinator"),
+    ("can", "bus"),
+    ("can", "bus", "options"),
+    ("can", "sensor"),
+    ("can", "hydraulic_unit"),
+    ("can", "controller"),
+    ("can", "faults"),
+    ("can", "controllers"),
+    ("can", "faults", "sensor"),
+)
 NON_TABLES: tuple[Any, ...] = (-1.0, "x", 3, True, [1, 2], [], "", Raw("1979-05-27"))
 
 
@@ -272,26 +339,36 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
         add("valid file (baseline)", f"{label} unchanged", "accept", copy_of(m))
 
     # -- invalid UTF-8 -------------------------------------------------------------------------
-    bad = (b"\xff", b"\xfe\xff", b"\xc3\x28", b"\xed\xa0\x80", b"\xf4\x90\x80\x80", b"\x80",
-           b"\xe2\x82",
-           b"\xc0\xaf")
+    bad = (
+        b"\xff",
+        b"\xfe\xff",
+        b"\xc3\x28",
+        b"\xed\xa0\x80",
+        b"\xf4\x90\x80\x80",
+        b"\x80",
+        b"\xe2\x82",
+        b"\xc0\xaf",
+    )
     for i in range(80):
         label, m = pick()
         text = toml_dumps(m).encode()
         b = bad[i % len(bad)]
         where = i % 4
-        if where == 0:      # in a comment
+        if where == 0:  # in a comment
             data = b"# " + b + b"\n" + text
-        elif where == 1:    # in a string value
+        elif where == 1:  # in a string value
             data = text.replace(b'name = "', b'name = "' + b, 1)
-        elif where == 2:    # in a key
+        elif where == 2:  # in a key
             data = text + b"\n[" + b + b"]\n"
-        else:               # anywhere
+        else:  # anywhere
             pos = int(rng.integers(len(text)))
             data = text[:pos] + b + text[pos:]
-        add("invalid UTF-8",
+        add(
+            "invalid UTF-8",
             f"{label} with {b!r} ({['comment', 'string', 'key', 'anywhere'][where]})",
-            "reject", data)
+            "reject",
+            data,
+        )
     add("invalid UTF-8", "UTF-16 file with BOM", "reject", toml_dumps(bases[0][1]).encode("utf-16"))
 
     # -- deep nesting --------------------------------------------------------------------------
@@ -319,8 +396,12 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
                 add("deep nesting", f"{label} + table header {depth} deep", "reject", text)
                 continue
             set_path(m, spot, v)
-            add("deep nesting", f"{label} {'.'.join(spot)} = {str(v)[:12]}... ({depth} deep)",
-                "reject", m)
+            add(
+                "deep nesting",
+                f"{label} {'.'.join(spot)} = {str(v)[:12]}... ({depth} deep)",
+                "reject",
+                m,
+            )
 
     # -- huge integers -------------------------------------------------------------------------
     for i in range(40):
@@ -331,8 +412,12 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
             path = ("sim", "seed")
         sign = "-" if i % 3 == 0 else ""
         set_path(m, path, Raw(sign + "9" * digits))
-        add("integer > 4300 digits", f"{label} {'.'.join(path)} = {sign}9...({digits} digits)",
-            "reject", m)
+        add(
+            "integer > 4300 digits",
+            f"{label} {'.'.join(path)} = {sign}9...({digits} digits)",
+            "reject",
+            m,
+        )
 
     # -- non-finite and extreme floats ---------------------------------------------------------
     specials = (math.inf, -math.inf, math.nan, -0.0, 1e308, -1e308, 5e-324, 1.7976931348623157e308)
@@ -368,18 +453,36 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
             set_path(m, sub, v)
             add("sub-table not a table", f"{label} {'.'.join(sub)} = {toml_value(v)}", "reject", m)
     label, m = pick()
-    add("section not a table", f"{label} + '[can] = 3' (not TOML)", "reject",
-        toml_dumps(m) + "\n[can] = 3\n")
+    add(
+        "section not a table",
+        f"{label} + '[can] = 3' (not TOML)",
+        "reject",
+        toml_dumps(m) + "\n[can] = 3\n",
+    )
 
     # -- unknown keys --------------------------------------------------------------------------
-    spots = [("bogus",), ("sim", "bogus"), ("vehicle", "max_speed"), ("driver", "Pedal"),
-             ("tyre", "mu"),
-             ("aero", "cd"), ("road", "friction", "bogus"), ("road", "bogus"),
-             ("road", "height", "bogus"),
-             ("brakes", "bogus"), ("surfaces", "bogus"), ("controller", "params", "bogus"),
-             ("controller", "coordinator", "bogus"), ("can", "bogus"), ("can", "sensor", "bogus"),
-             ("can", "bus", "bogus"), ("can", "faults", "bogus"), ("metrics", "bogus"),
-             ("can", "hydraulic_unit", "bogus"), ("can", "controller", "bogus")]
+    spots = [
+        ("bogus",),
+        ("sim", "bogus"),
+        ("vehicle", "max_speed"),
+        ("driver", "Pedal"),
+        ("tyre", "mu"),
+        ("aero", "cd"),
+        ("road", "friction", "bogus"),
+        ("road", "bogus"),
+        ("road", "height", "bogus"),
+        ("brakes", "bogus"),
+        ("surfaces", "bogus"),
+        ("controller", "params", "bogus"),
+        ("controller", "coordinator", "bogus"),
+        ("can", "bogus"),
+        ("can", "sensor", "bogus"),
+        ("can", "bus", "bogus"),
+        ("can", "faults", "bogus"),
+        ("metrics", "bogus"),
+        ("can", "hydraulic_unit", "bogus"),
+        ("can", "controller", "bogus"),
+    ]
     for i in range(80):
         label, m = pick()
         spot = spots[i % len(spots)]
@@ -389,9 +492,13 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
         add("unknown key", f"{label} {'.'.join(spot)} = ...", "reject", m)
 
     # -- wrong types ---------------------------------------------------------------------------
-    wrong = {bool: ("true", 1, 1.5, [], {}), str: (1, 1.5, True, [], {"a": 1}),
-             float: ("1.0", True, [1.0], {"v": 1.0}, Raw("1979-05-27T07:32:00Z")),
-             int: ("1", True, 1.5, [1], {}), list: ("x", 1, {"a": 1}, [{"a": 1}], [[1]])}
+    wrong = {
+        bool: ("true", 1, 1.5, [], {}),
+        str: (1, 1.5, True, [], {"a": 1}),
+        float: ("1.0", True, [1.0], {"v": 1.0}, Raw("1979-05-27T07:32:00Z")),
+        int: ("1", True, 1.5, [1], {}),
+        list: ("x", 1, {"a": 1}, [{"a": 1}], [[1]]),
+    }
     for i in range(220):
         label, m = pick()
         if i % 4 == 0:
@@ -399,8 +506,17 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
         path, v0 = pick_leaf(m, lambda p, v: True)
         if path is None:
             continue
-        t = bool if isinstance(v0, bool) else int if isinstance(v0, int) else float \
-            if isinstance(v0, float) else str if isinstance(v0, str) else list
+        t = (
+            bool
+            if isinstance(v0, bool)
+            else int
+            if isinstance(v0, int)
+            else float
+            if isinstance(v0, float)
+            else str
+            if isinstance(v0, str)
+            else list
+        )
         new = wrong[t][i % 5]
         # an integer where a number is expected is fine; a list of tags given as a list is too
         int_for_float = t is float and isinstance(new, int) and not isinstance(new, bool)
@@ -408,9 +524,12 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
         list_for_list = t is list and isinstance(new, list) and path != ("tags",)
         expect = "either" if int_for_float or float_for_int or list_for_list else "reject"
         set_path(m, path, new)
-        add("wrong type",
+        add(
+            "wrong type",
             f"{label} {'.'.join(path)} = {toml_value(new)[:40]} (was {type(v0).__name__})",
-            expect, m)
+            expect,
+            m,
+        )
 
     # -- values at, just outside and far outside the ranges -------------------------------------
     items = sorted(ranges.items())
@@ -421,8 +540,14 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
             m["can"] = copy_of(FULL_CAN)
         j = i % 6
         scale = max(1.0, abs(lo), abs(hi) if math.isfinite(hi) else 1.0)
-        is_int = path[-1] in ("seed", "max_counter_delta", "stuck_samples", "min_reference_wheels",
-                              "burst_frames", "bitrate")
+        is_int = path[-1] in (
+            "seed",
+            "max_counter_delta",
+            "stuck_samples",
+            "min_reference_wheels",
+            "burst_frames",
+            "bitrate",
+        )
         if j == 0:
             v, expect = (lo - 1 if is_int else lo - 1e-6 * scale), "reject"
         elif j == 1:
@@ -443,16 +568,24 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
             v, expect = hi, "either"
         v = int(v) if is_int else float(v)
         set_path(m, path, v)
-        add("range edges", f"{label} {'.'.join(path)} = {toml_value(v)} (allowed [{lo}, {hi}])",
-            expect, m)
+        add(
+            "range edges",
+            f"{label} {'.'.join(path)} = {toml_value(v)} (allowed [{lo}, {hi}])",
+            expect,
+            m,
+        )
 
     # -- negative times ------------------------------------------------------------------------
     for i in range(60):
         label, m = pick()
         if i % 2:
             m["can"] = copy_of(FULL_CAN)
-        path, _ = pick_leaf(m, lambda p, v: p[-1].endswith("_s") and isinstance(v, (int, float))
-                            and not isinstance(v, bool))
+        path, _ = pick_leaf(
+            m,
+            lambda p, v: (
+                p[-1].endswith("_s") and isinstance(v, (int, float)) and not isinstance(v, bool)
+            ),
+        )
         if path is None:
             continue
         v = (-1.0, -1e-9, -1e9, -0.5)[i % 4]
@@ -467,10 +600,14 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
         path, _ = pick_leaf(m, lambda p, v: isinstance(v, str))
         if path is None:
             continue
-        expect = "either" if path in (("name",), ("description",), ("follows",)) or path[-1] in (
-            "log_file", "channel") else "reject"
+        expect = (
+            "either"
+            if path in (("name",), ("description",), ("follows",))
+            or path[-1] in ("log_file", "channel")
+            else "reject"
+        )
         set_path(m, path, "")
-        add("empty string", f"{label} {'.'.join(path)} = \"\"", expect, m)
+        add("empty string", f'{label} {".".join(path)} = ""', expect, m)
     for i in range(40):
         label, m = pick()
         if i % 3 == 0:
@@ -486,28 +623,51 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
         add("very long string", f"{label} {'.'.join(path)} = <{len(s)} chars>", expect, m)
 
     # -- [can] settings that fail at run start --------------------------------------------------
-    log_files = ["nofolder/x/can.asc", "/nonexistent_dir_fuzz/can.blf", "can.xyz", "can",
-                 "x" * 300 + ".asc",
-                 "/".join(["d" * 200] * 30) + ".asc", ".", "can.asc/", "can.mcap", "\x01.asc"]
+    log_files = [
+        "nofolder/x/can.asc",
+        "/nonexistent_dir_fuzz/can.blf",
+        "can.xyz",
+        "can",
+        "x" * 300 + ".asc",
+        "/".join(["d" * 200] * 30) + ".asc",
+        ".",
+        "can.asc/",
+        "can.mcap",
+        "\x01.asc",
+    ]
     for lf in log_files:
         label, m = bases[[b[0] for b in bases].index("file:split_mu_100_can")]
         m = copy_of(m)
         m["can"]["log_file"] = lf
         expect = "either" if lf in ("can.mcap",) else "reject"
-        add("[can] log_file", f"{label} can.log_file = {lf[:40]!r}{'...' if len(lf) > 40 else ''}",
-            expect, m)
-    buses = [{"interface": "socketcan"}, {"interface": "socketcan", "channel": "vcan0"},
-             {"interface": "bogus"},
-             {"interface": "pcan"}, {"interface": "kvaser"}, {"interface": "udp_multicast"},
-             {"interface": "", "python_can_config": True},
-             {"interface": "virtual", "options": {"receive_own_messages": True}},
-             {"options": {"receive_own_messages": True}}, {"options": {"fd": True}},
-             {"options": {"bitrate": 5}}, {"options": {"x": 1}}, {"channel": "vcan0"},
-             {"interface": "virtual", "bitrate": 999},
-             {"interface": "slcan", "channel": "/dev/null"},
-             {"interface": "serial", "channel": "/dev/null"}, {"interface": "neovi"},
-             {"rx_timeout_s": 10.0},
-             {"options": {"preserve_timestamps": False}}, {"interface": "socketcand"}]
+        add(
+            "[can] log_file",
+            f"{label} can.log_file = {lf[:40]!r}{'...' if len(lf) > 40 else ''}",
+            expect,
+            m,
+        )
+    buses = [
+        {"interface": "socketcan"},
+        {"interface": "socketcan", "channel": "vcan0"},
+        {"interface": "bogus"},
+        {"interface": "pcan"},
+        {"interface": "kvaser"},
+        {"interface": "udp_multicast"},
+        {"interface": "", "python_can_config": True},
+        {"interface": "virtual", "options": {"receive_own_messages": True}},
+        {"options": {"receive_own_messages": True}},
+        {"options": {"fd": True}},
+        {"options": {"bitrate": 5}},
+        {"options": {"x": 1}},
+        {"channel": "vcan0"},
+        {"interface": "virtual", "bitrate": 999},
+        {"interface": "slcan", "channel": "/dev/null"},
+        {"interface": "serial", "channel": "/dev/null"},
+        {"interface": "neovi"},
+        {"rx_timeout_s": 10.0},
+        {"options": {"preserve_timestamps": False}},
+        {"interface": "socketcand"},
+    ]
     for bus in buses:
         label, m = bases[[b[0] for b in bases].index("file:split_mu_100_can")]
         m = copy_of(m)
@@ -516,18 +676,27 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
         add("[can] bus", f"{label} can.bus = {toml_value(bus)}", expect, m)
 
     # -- absurd physics ------------------------------------------------------------------------
-    absurd = [(("tyre", "rolling_resistance"), 250.0), (("tyre", "unloaded_radius_m"), 0.01),
-              (("tyre", "unloaded_radius_m"), 100.0), (("tyre", "rolling_resistance"), 5.0),
-              (("tyre", "vertical_stiffness_n_per_m"), 1.0),
-              (("tyre", "vertical_stiffness_n_per_m"), 1e15),
-              (("tyre", "vertical_damping_ns_per_m"), 1e12), (("tyre", "relaxation_long_m"), 1e6),
-              (("tyre", "relaxation_long_m"), 1e-12), (("tyre", "relaxation_lat_m"), 1e-12),
-              (("tyre", "lateral_factor"), 1e6), (("tyre", "pneumatic_trail_m"), 50.0),
-              (("tyre", "low_speed_mps"), 1e6), (("tyre", "low_speed_damping_s_per_m"), 1e9),
-              (("tyre", "rolling_resistance_omega_radps"), 1e-12),
-              (("aero", "c_aero_kg_per_m"), 1e6),
-              (("aero", "c_visc_ns_per_m"), 1e9), (("vehicle", "quarter_mass_kg"), 1e-9),
-              (("vehicle", "wheel_inertia_kgm2"), 1e-9)]
+    absurd = [
+        (("tyre", "rolling_resistance"), 250.0),
+        (("tyre", "unloaded_radius_m"), 0.01),
+        (("tyre", "unloaded_radius_m"), 100.0),
+        (("tyre", "rolling_resistance"), 5.0),
+        (("tyre", "vertical_stiffness_n_per_m"), 1.0),
+        (("tyre", "vertical_stiffness_n_per_m"), 1e15),
+        (("tyre", "vertical_damping_ns_per_m"), 1e12),
+        (("tyre", "relaxation_long_m"), 1e6),
+        (("tyre", "relaxation_long_m"), 1e-12),
+        (("tyre", "relaxation_lat_m"), 1e-12),
+        (("tyre", "lateral_factor"), 1e6),
+        (("tyre", "pneumatic_trail_m"), 50.0),
+        (("tyre", "low_speed_mps"), 1e6),
+        (("tyre", "low_speed_damping_s_per_m"), 1e9),
+        (("tyre", "rolling_resistance_omega_radps"), 1e-12),
+        (("aero", "c_aero_kg_per_m"), 1e6),
+        (("aero", "c_visc_ns_per_m"), 1e9),
+        (("vehicle", "quarter_mass_kg"), 1e-9),
+        (("vehicle", "wheel_inertia_kgm2"), 1e-9),
+    ]
     for i in range(60):
         path, v = absurd[i % len(absurd)]
         label, m = pick()
@@ -542,33 +711,69 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
         text = toml_dumps(m)
         cut = int(rng.integers(1, len(text)))
         add("truncated TOML", f"{label} cut at char {cut} of {len(text)}", "either", text[:cut])
-    garbage = ["= = =", "[[", "name = ", "name = \"a\"\nname = \"b\"\n[road]\n", "\x00\x00\x00",
-               "[vehicle]\n[vehicle]\n",
-               "name = 'a'\n[road.friction]\ntype = 'uniform'\n[road]\nfriction = 1\n",
-               "a = 1\n" * 2, "[a]\nb = 1\n[a.b]\n", "name = \"\"\"unterminated",
-               "\ufeffname = \"bom\"\n",
-               "name = \"x\"\nroad = {friction = {type = \"uniform\", surface = \"dry_asphalt\"}}\n"
-               "road.friction.type = \"ice\"\n", "x = 1979-13-45", "x = 0x", "x = 1__0", "[x]]\n"]
+    garbage = [
+        "= = =",
+        "[[",
+        "name = ",
+        'name = "a"\nname = "b"\n[road]\n',
+        "\x00\x00\x00",
+        "[vehicle]\n[vehicle]\n",
+        "name = 'a'\n[road.friction]\ntype = 'uniform'\n[road]\nfriction = 1\n",
+        "a = 1\n" * 2,
+        "[a]\nb = 1\n[a.b]\n",
+        'name = """unterminated',
+        '\ufeffname = "bom"\n',
+        'name = "x"\nroad = {friction = {type = "uniform", surface = "dry_asphalt"}}\n'
+        'road.friction.type = "ice"\n',
+        "x = 1979-13-45",
+        "x = 0x",
+        "x = 1__0",
+        "[x]]\n",
+    ]
     for i, g in enumerate(garbage):
         add("TOML syntax", f"garbage {g[:30]!r}", "reject" if i != 10 else "reject", g)
 
     # -- message quality: giant friction grids, bad patches ------------------------------------
-    grid = [("checkerboard", {"type": "checkerboard", "a": "dry_asphalt", "b": "ice",
-                              "cell_x_m": 1e-6,
-                              "cell_y_m": 1e-6}),
-            ("checkerboard", {"type": "checkerboard", "a": "dry_asphalt", "b": "ice",
-                              "cell_x_m": 0.0,
-                              "cell_y_m": 1.0}),
-            ("patches", {"type": "patches", "base": "dry_asphalt", "patches": "x"}),
-            ("patches", {"type": "patches", "base": "dry_asphalt", "patches": [1, 2]}),
-            ("patches", {"type": "patches", "base": "dry_asphalt",
-                         "patches": [{"x0_m": 5.0, "x1_m": 1.0}]}),
-            ("patches", {"type": "patches", "base": "dry_asphalt",
-                         "patches": [{"x0_m": 0.0, "x1_m": 1.0, "surface": "lava"}]}),
-            ("mu_jump", {"type": "mu_jump", "before": "ice", "after": "ice", "x_jump_m": -1e308}),
-            ("uniform", {"type": "uniform", "surface": "x" * 2000}),
-            ("unknown type", {"type": "volcano"}),
-            ("split", {"type": "split_mu", "left": "dry_asphalt"})]
+    grid = [
+        (
+            "checkerboard",
+            {
+                "type": "checkerboard",
+                "a": "dry_asphalt",
+                "b": "ice",
+                "cell_x_m": 1e-6,
+                "cell_y_m": 1e-6,
+            },
+        ),
+        (
+            "checkerboard",
+            {
+                "type": "checkerboard",
+                "a": "dry_asphalt",
+                "b": "ice",
+                "cell_x_m": 0.0,
+                "cell_y_m": 1.0,
+            },
+        ),
+        ("patches", {"type": "patches", "base": "dry_asphalt", "patches": "x"}),
+        ("patches", {"type": "patches", "base": "dry_asphalt", "patches": [1, 2]}),
+        (
+            "patches",
+            {"type": "patches", "base": "dry_asphalt", "patches": [{"x0_m": 5.0, "x1_m": 1.0}]},
+        ),
+        (
+            "patches",
+            {
+                "type": "patches",
+                "base": "dry_asphalt",
+                "patches": [{"x0_m": 0.0, "x1_m": 1.0, "surface": "lava"}],
+            },
+        ),
+        ("mu_jump", {"type": "mu_jump", "before": "ice", "after": "ice", "x_jump_m": -1e308}),
+        ("uniform", {"type": "uniform", "surface": "x" * 2000}),
+        ("unknown type", {"type": "volcano"}),
+        ("split", {"type": "split_mu", "left": "dry_asphalt"}),
+    ]
     for _, fr in grid:
         label, m = pick()
         m["road"] = {"friction": fr}
@@ -578,6 +783,7 @@ def scenario_cases(seed: int = 0) -> dict[str, list[Case]]:
 
 def path_cases() -> list[Case]:
     """Paths that are not a readable TOML file."""
+
     def mk(fn: Callable[[Path], Path]) -> Callable[[Path], Path]:
         return fn
 
@@ -609,9 +815,15 @@ def path_cases() -> list[Case]:
 
     def nosuffix(t: Path) -> Path:
         p = t / "scenario.txt"
-        p.write_text(toml_dumps({"name": "x",
-                                 "road": {"friction": {"type": "uniform", "surface": "ice"}},
-                                 "sim": {"max_time_s": 0.5}}))
+        p.write_text(
+            toml_dumps(
+                {
+                    "name": "x",
+                    "road": {"friction": {"type": "uniform", "surface": "ice"}},
+                    "sim": {"max_time_s": 0.5},
+                }
+            )
+        )
         return p
 
     def binary(t: Path) -> Path:
@@ -647,17 +859,27 @@ def path_cases() -> list[Case]:
         return f / "x.toml"
 
     out = []
-    for fn, label in ((directory, "a directory"), (loop, "a symlink loop"),
-                      (dangling, "a dangling symlink"),
-                      (empty, "an empty file"), (comments, "comments only"),
-                      (nosuffix, "no .toml suffix"),
-                      (binary, "binary bytes"), (unicode_name, "non-ASCII file name"),
-                      (in_missing, "in a missing folder"), (missing, "a missing file"),
-                      (dir_symlink, "a symlink to a directory"),
-                      (long_name, "a 305-char file name"),
-                      (dev_null, "/dev/null"), (file_as_dir, "a file used as a folder")):
-        out.append(Case("scenario", "odd paths", label,
-                        "reject" if fn is not nosuffix else "either", mk(fn)))
+    for fn, label in (
+        (directory, "a directory"),
+        (loop, "a symlink loop"),
+        (dangling, "a dangling symlink"),
+        (empty, "an empty file"),
+        (comments, "comments only"),
+        (nosuffix, "no .toml suffix"),
+        (binary, "binary bytes"),
+        (unicode_name, "non-ASCII file name"),
+        (in_missing, "in a missing folder"),
+        (missing, "a missing file"),
+        (dir_symlink, "a symlink to a directory"),
+        (long_name, "a 305-char file name"),
+        (dev_null, "/dev/null"),
+        (file_as_dir, "a file used as a folder"),
+    ):
+        out.append(
+            Case(
+                "scenario", "odd paths", label, "reject" if fn is not nosuffix else "either", mk(fn)
+            )
+        )
     return out
 
 
@@ -681,9 +903,16 @@ def _summary_start(data: bytes) -> int | None:
     return start or None
 
 
-def _write_foreign(path: Path, *, topic: str = "/points", schema: str = "other.Point",
-                   metadata: Mapping[str, Mapping[str, str]] | None = None, n: int = 20,
-                   payload: Callable[[int], bytes] | None = None, profile: str = "") -> None:
+def _write_foreign(
+    path: Path,
+    *,
+    topic: str = "/points",
+    schema: str = "other.Point",
+    metadata: Mapping[str, Mapping[str, str]] | None = None,
+    n: int = 20,
+    payload: Callable[[int], bytes] | None = None,
+    profile: str = "",
+) -> None:
     from mcap.writer import Writer
 
     with path.open("wb") as fh:
@@ -693,17 +922,22 @@ def _write_foreign(path: Path, *, topic: str = "/points", schema: str = "other.P
         cid = w.register_channel(topic, "json", sid)
         for i in range(n):
             data = payload(i) if payload else json.dumps({"x": i, "y": -i}).encode()
-            w.add_message(cid, log_time=i * 10_000_000, data=data, publish_time=i * 10_000_000,
-                          sequence=i)
+            w.add_message(
+                cid, log_time=i * 10_000_000, data=data, publish_time=i * 10_000_000, sequence=i
+            )
         for name, md in (metadata or {}).items():
             w.add_metadata(name, dict(md))
         w.finish()
 
 
-def _rewrite(src: Path, dst: Path, *,
-             meta: Callable[[str, dict[str, str]], dict[str, str] | None] | None = None,
-             message: Callable[[str, bytes], bytes | None] | None = None,
-             attachments: bool = True) -> None:
+def _rewrite(
+    src: Path,
+    dst: Path,
+    *,
+    meta: Callable[[str, dict[str, str]], dict[str, str] | None] | None = None,
+    message: Callable[[str, bytes], bytes | None] | None = None,
+    attachments: bool = True,
+) -> None:
     """Copy an MCAP record by record with mcap's own Writer, changing metadata or messages."""
     from mcap.reader import make_reader
     from mcap.writer import Writer
@@ -719,16 +953,19 @@ def _rewrite(src: Path, dst: Path, *,
             if sch is not None and sch.id not in schemas:
                 schemas[sch.id] = w.register_schema(sch.name, sch.encoding, sch.data)
             if ch.id not in chans:
-                chans[
-                    ch.id] = w.register_channel(ch.topic, ch.message_encoding,
-                                                schemas.get(ch.schema_id, 0),
-                                                  dict(ch.metadata))
+                chans[ch.id] = w.register_channel(
+                    ch.topic, ch.message_encoding, schemas.get(ch.schema_id, 0), dict(ch.metadata)
+                )
             data = msg.data if message is None else message(ch.topic, msg.data)
             if data is None:
                 continue
-            w.add_message(chans[ch.id], log_time=msg.log_time, data=data,
-                          publish_time=msg.publish_time,
-                          sequence=msg.sequence)
+            w.add_message(
+                chans[ch.id],
+                log_time=msg.log_time,
+                data=data,
+                publish_time=msg.publish_time,
+                sequence=msg.sequence,
+            )
         if attachments:
             for a in r.iter_attachments():
                 w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
@@ -753,15 +990,22 @@ def log_cases(good: Mapping[str, Path], seed: int = 0) -> dict[str, list[Case]]:
             p = t / name
             p.write_bytes(data)
             return p
+
         add(cat, label, expect, fn)
 
     for key, data in blobs.items():
-        add("valid log (baseline)", f"{key} unchanged", "accept",
-            lambda t, d=data: (t / "log.mcap").write_bytes(d) and t / "log.mcap")
+        add(
+            "valid log (baseline)",
+            f"{key} unchanged",
+            "accept",
+            lambda t, d=data: (t / "log.mcap").write_bytes(d) and t / "log.mcap",
+        )
     for key, data in blobs.items():
         n = len(data)
-        offsets = sorted({1, 7, 8, 9, 16, 40, 100, n // 2, n - 1, n - 8, n - 9, n - 37, n - 38}
-                         | {int(x) for x in rng.integers(17, n - 1, size=22)})
+        offsets = sorted(
+            {1, 7, 8, 9, 16, 40, 100, n // 2, n - 1, n - 8, n - 9, n - 37, n - 38}
+            | {int(x) for x in rng.integers(17, n - 1, size=22)}
+        )
         for off in offsets:
             data_case("truncated", f"{key} cut at byte {off} of {n}", "reject", data[:off])
         ss = _summary_start(data)
@@ -780,8 +1024,12 @@ def log_cases(good: Mapping[str, Path], seed: int = 0) -> dict[str, list[Case]]:
         for _ in range(10):
             k = int(rng.choice([4, 64, 1024, 16384]))
             pos = int(rng.integers(0, max(1, n - k)))
-            data_case("zeroed range", f"{key} {k} bytes zeroed at {pos}", "either",
-                      data[:pos] + bytes(min(k, n - pos)) + data[pos + k:])
+            data_case(
+                "zeroed range",
+                f"{key} {k} bytes zeroed at {pos}",
+                "either",
+                data[:pos] + bytes(min(k, n - pos)) + data[pos + k :],
+            )
         # a second copy of the file glued on, and a chunk's bytes duplicated
         data_case("zeroed range", f"{key} twice in one file", "either", data + data)
 
@@ -791,20 +1039,22 @@ def log_cases(good: Mapping[str, Path], seed: int = 0) -> dict[str, list[Case]]:
         p = t / "dir.mcap"
         p.mkdir()
         return p
+
     add("not a log file", "a directory", "reject", dir_fn)
     add("not a log file", "a missing file", "reject", lambda t: t / "missing.mcap")
     add("not a log file", "in a missing folder", "reject", lambda t: t / "no" / "x.mcap")
-    for label, d in (("an empty file", b""), ("text", b"hello, this is no log\n" * 50),
-                     ("a TOML scenario", b'name = "x"\n'),
-                     ("random bytes", rng.integers(0, 256, 4096, dtype=np.uint8).tobytes()),
-                     ("MCAP magic only", b"\x89MCAP0\r\n"),
-                     ("MCAP magic twice", b"\x89MCAP0\r\n" * 2),
-                     ("magic + garbage", b"\x89MCAP0\r\n" + b"\xff" * 200),
-                     ("a PNG header", b"\x89PNG\r\n\x1a\n" + bytes(100)),
-                     ("magic + header record of huge length",
-                      b"\x89MCAP0\r\n\x01" + struct.pack("<Q", 2**62)),
-                     ("gzip of a log",
-                      gzip.compress(blobs[next(iter(blobs))][:5000], mtime=0))):
+    for label, d in (
+        ("an empty file", b""),
+        ("text", b"hello, this is no log\n" * 50),
+        ("a TOML scenario", b'name = "x"\n'),
+        ("random bytes", rng.integers(0, 256, 4096, dtype=np.uint8).tobytes()),
+        ("MCAP magic only", b"\x89MCAP0\r\n"),
+        ("MCAP magic twice", b"\x89MCAP0\r\n" * 2),
+        ("magic + garbage", b"\x89MCAP0\r\n" + b"\xff" * 200),
+        ("a PNG header", b"\x89PNG\r\n\x1a\n" + bytes(100)),
+        ("magic + header record of huge length", b"\x89MCAP0\r\n\x01" + struct.pack("<Q", 2**62)),
+        ("gzip of a log", gzip.compress(blobs[next(iter(blobs))][:5000], mtime=0)),
+    ):
         data_case("not a log file", label, "reject", d)
 
     def symloop(t: Path) -> Path:
@@ -812,6 +1062,7 @@ def log_cases(good: Mapping[str, Path], seed: int = 0) -> dict[str, list[Case]]:
         a.symlink_to(b)
         b.symlink_to(a)
         return a
+
     add("not a log file", "a symlink loop", "reject", symloop)
 
     # written by another tool
@@ -820,26 +1071,64 @@ def log_cases(good: Mapping[str, Path], seed: int = 0) -> dict[str, list[Case]]:
             p = t / name
             _write_foreign(p, **kw)
             return p
+
         return fn
+
     add("foreign MCAP", "mcap Writer, foreign schema and topic", "reject", foreign("f1.mcap"))
     add("foreign MCAP", "mcap Writer, no messages", "reject", foreign("f2.mcap", n=0))
     add("foreign MCAP", "mcap Writer, ros1 profile", "reject", foreign("f3.mcap", profile="ros1"))
-    add("foreign MCAP", "foreign JSON on /vehicle", "reject",
-        foreign("f4.mcap", topic="/vehicle", schema="abs_mj.VehicleState"))
-    add("foreign MCAP", "foreign JSON on /metrics", "reject",
-        foreign("f5.mcap", topic="/metrics", schema="abs_mj.RunMetrics", n=1))
-    add("foreign MCAP", "foreign JSON on /wheels", "reject",
-        foreign("f6.mcap", topic="/wheels", schema="abs_mj.WheelStates"))
-    add("foreign MCAP", "non-JSON bytes on /controller", "reject",
-        foreign("f7.mcap", topic="/controller", schema="abs_mj.ControlStep",
-                payload=lambda i: b"\xff\x00"))
-    add("foreign MCAP", "JSON arrays on /vehicle", "reject",
-        foreign("f8.mcap", topic="/vehicle", schema="abs_mj.VehicleState",
-                payload=lambda i: b"[1, 2, 3]"))
-    add("foreign MCAP", "abs_mj.run metadata, foreign topic", "reject",
-        foreign("f9.mcap", metadata={"abs_mj.run": {"format_version": "1", "scenario": "x"}}))
-    add("foreign MCAP", "abs_mj.result metadata, metrics not JSON", "reject",
-        foreign("f10.mcap", metadata={"abs_mj.result": {"complete": "true", "metrics": "{"}}))
+    add(
+        "foreign MCAP",
+        "foreign JSON on /vehicle",
+        "reject",
+        foreign("f4.mcap", topic="/vehicle", schema="abs_mj.VehicleState"),
+    )
+    add(
+        "foreign MCAP",
+        "foreign JSON on /metrics",
+        "reject",
+        foreign("f5.mcap", topic="/metrics", schema="abs_mj.RunMetrics", n=1),
+    )
+    add(
+        "foreign MCAP",
+        "foreign JSON on /wheels",
+        "reject",
+        foreign("f6.mcap", topic="/wheels", schema="abs_mj.WheelStates"),
+    )
+    add(
+        "foreign MCAP",
+        "non-JSON bytes on /controller",
+        "reject",
+        foreign(
+            "f7.mcap",
+            topic="/controller",
+            schema="abs_mj.ControlStep",
+            payload=lambda i: b"\xff\x00",
+        ),
+    )
+    add(
+        "foreign MCAP",
+        "JSON arrays on /vehicle",
+        "reject",
+        foreign(
+            "f8.mcap",
+            topic="/vehicle",
+            schema="abs_mj.VehicleState",
+            payload=lambda i: b"[1, 2, 3]",
+        ),
+    )
+    add(
+        "foreign MCAP",
+        "abs_mj.run metadata, foreign topic",
+        "reject",
+        foreign("f9.mcap", metadata={"abs_mj.run": {"format_version": "1", "scenario": "x"}}),
+    )
+    add(
+        "foreign MCAP",
+        "abs_mj.result metadata, metrics not JSON",
+        "reject",
+        foreign("f10.mcap", metadata={"abs_mj.result": {"complete": "true", "metrics": "{"}}),
+    )
 
     # an abs-mj log with its metadata or messages tampered with (valid MCAP)
     def tampered(label: str, **kw: Any) -> None:
@@ -847,10 +1136,12 @@ def log_cases(good: Mapping[str, Path], seed: int = 0) -> dict[str, list[Case]]:
             p = t / "tampered.mcap"
             _rewrite(first, p, **kw)
             return p
+
         add("tampered abs-mj log", label, "either", fn)
 
-    def set_meta(name: str, key: str,
-                 value: str | None) -> Callable[[str, dict[str, str]], dict[str, str] | None]:
+    def set_meta(
+        name: str, key: str, value: str | None
+    ) -> Callable[[str, dict[str, str]], dict[str, str] | None]:
         def f(n: str, d: dict[str, str]) -> dict[str, str] | None:
             if n == name:
                 if value is None:
@@ -858,30 +1149,38 @@ def log_cases(good: Mapping[str, Path], seed: int = 0) -> dict[str, list[Case]]:
                 else:
                     d[key] = value
             return d
+
         return f
+
     tampered("rewritten unchanged by mcap's Writer", meta=None)
     tampered("result.metrics not JSON", meta=set_meta("abs_mj.result", "metrics", "{"))
     tampered("result.metrics a list", meta=set_meta("abs_mj.result", "metrics", "[1]"))
     tampered("run.wheels not JSON", meta=set_meta("abs_mj.run", "wheels", "[fl"))
-    tampered("run.wheels 7 wheels",
-             meta=set_meta("abs_mj.run", "wheels", json.dumps(list("abcdefg"))))
+    tampered(
+        "run.wheels 7 wheels", meta=set_meta("abs_mj.run", "wheels", json.dumps(list("abcdefg")))
+    )
     tampered("run.format_version 99", meta=set_meta("abs_mj.run", "format_version", "99"))
     tampered("run.controller unknown", meta=set_meta("abs_mj.run", "controller", "bogus"))
     tampered("run.physics_dt_s = nan", meta=set_meta("abs_mj.run", "physics_dt_s", "nan"))
     tampered("run.physics_dt_s = x", meta=set_meta("abs_mj.run", "physics_dt_s", "x"))
-    tampered("run.controller_params not JSON",
-             meta=set_meta("abs_mj.run", "controller_params", "{"))
+    tampered(
+        "run.controller_params not JSON", meta=set_meta("abs_mj.run", "controller_params", "{")
+    )
     tampered("no abs_mj.run metadata", meta=lambda n, d: None if n == "abs_mj.run" else d)
     tampered("no metadata at all", meta=lambda n, d: None)
     tampered("no attachments (no scenario)", attachments=False)
-    tampered("/controller messages dropped", message=lambda tp,
-             d: None if tp == "/controller" else d)
+    tampered(
+        "/controller messages dropped", message=lambda tp, d: None if tp == "/controller" else d
+    )
     tampered("/vehicle messages dropped", message=lambda tp, d: None if tp == "/vehicle" else d)
     tampered("/metrics message not JSON", message=lambda tp, d: b"{" if tp == "/metrics" else d)
     tampered("/wheels messages: {}", message=lambda tp, d: b"{}" if tp == "/wheels" else d)
-    tampered("/vehicle values null", message=lambda tp,
-             d: re.sub(rb'(":)\s*-?[0-9.eE+-]+', rb"\1null", d)
-             if tp == "/vehicle" else d)
+    tampered(
+        "/vehicle values null",
+        message=lambda tp, d: (
+            re.sub(rb'(":)\s*-?[0-9.eE+-]+', rb"\1null", d) if tp == "/vehicle" else d
+        ),
+    )
     tampered("every message empty", message=lambda tp, d: b"")
     tampered("only /metrics kept", message=lambda tp, d: d if tp == "/metrics" else None)
     return cats
@@ -903,21 +1202,28 @@ class Outcome:
     stdout: str
     stderr: str
     exc: BaseException | None = None
-    where: str = ""        # file:function of the raise (project frame) when it was a traceback
+    where: str = ""  # file:function of the raise (project frame) when it was a traceback
     problems: list[str] = field(default_factory=list)
     """("traceback", ...) or flags: "exit 0 on invalid input", "file named twice", ..."""
 
 
 def _location(tb_exc: BaseException) -> str:
     frames = traceback.extract_tb(tb_exc.__traceback__)
-    proj = [f for f in frames if f.filename.startswith(str(ROOT)) and "/.venv/" not in f.filename
-            and "/tests/" not in f.filename and "/benchmarks/" not in f.filename]
+    proj = [
+        f
+        for f in frames
+        if f.filename.startswith(str(ROOT))
+        and "/.venv/" not in f.filename
+        and "/tests/" not in f.filename
+        and "/benchmarks/" not in f.filename
+    ]
     last = frames[-1] if frames else None
     if not proj:
         return f"{last.filename}:{last.name}" if last else "?"
     p = proj[-1]
     where = " -> ".join(
-        f"{os.path.relpath(f.filename, ROOT)}:{f.name}:{f.lineno}" for f in proj[-3:])
+        f"{os.path.relpath(f.filename, ROOT)}:{f.name}:{f.lineno}" for f in proj[-3:]
+    )
     if last is not None and last is not p:
         lib = last.filename
         for marker in ("site-packages/", "python3.11/"):
@@ -928,8 +1234,9 @@ def _location(tb_exc: BaseException) -> str:
     return where
 
 
-def call_main(argv: list[str],
-              timeout_s: float = 120.0) -> tuple[int | None, str, str, BaseException | None]:
+def call_main(
+    argv: list[str], timeout_s: float = 120.0
+) -> tuple[int | None, str, str, BaseException | None]:
     """``abs_mj.cli.main(argv)`` with stdout/stderr captured: (exit code, out, err, the exception
     that escaped, if any)."""
     from abs_mj import cli
@@ -940,6 +1247,7 @@ def call_main(argv: list[str],
 
     def alarm(*_: Any) -> None:
         raise CaseTimeout(f"no result after {timeout_s:.0f} s")
+
     old = signal.signal(signal.SIGALRM, alarm) if timeout_s else None
     if timeout_s:
         signal.setitimer(signal.ITIMER_REAL, timeout_s)
@@ -963,8 +1271,9 @@ def call_main(argv: list[str],
     return code, out.getvalue(), err.getvalue(), exc
 
 
-def run_command(command: str, argv: list[str], *, expect: str, input_path: Path | None,
-                timeout_s: float = 120.0) -> Outcome:
+def run_command(
+    command: str, argv: list[str], *, expect: str, input_path: Path | None, timeout_s: float = 120.0
+) -> Outcome:
     """Run one CLI command and judge its outcome (see the module docstring)."""
     code, out, err, exc = call_main(argv, timeout_s)
     o = Outcome(command, code, out, err, exc)
@@ -986,8 +1295,9 @@ def run_command(command: str, argv: list[str], *, expect: str, input_path: Path 
     if code == 1 and command == "run" and expect in ("reject", "accept"):
         m = re.search(r"^error: (\w+(Error|Exception)\w*)", err, re.M)
         if m:
-            why = " (valid input)" if expect == "accept" else \
-                " (invalid input not rejected at load)"
+            why = (
+                " (valid input)" if expect == "accept" else " (invalid input not rejected at load)"
+            )
             o.problems.append(f"run failed: {m.group(1)}{why}")
     msg = "\n".join(line for line in err.splitlines() if line.startswith("abs-mj: error"))
     if msg:
@@ -1009,8 +1319,9 @@ def first_line(exc: BaseException | None, tmp: Path | None = None) -> str:
     if tmp is not None:
         text = re.sub(re.escape(str(tmp)) + r"/[^\s:'\"]*", "<file>", text)
     text = re.sub(r"0x[0-9a-fA-F]+", "<hex>", text)
-    text = re.sub(r"(?<![\w.-])-?\d+(\.\d+)?([eE][+-]?\d+)?(?!\w)", "<n>",
-                  text)  # one group for every number
+    text = re.sub(
+        r"(?<![\w.-])-?\d+(\.\d+)?([eE][+-]?\d+)?(?!\w)", "<n>", text
+    )  # one group for every number
     return f"{type(exc).__name__}: {text[:120]}"
 
 
@@ -1019,9 +1330,12 @@ def scenario_commands(path: Path) -> list[tuple[str, list[str]]]:
 
 
 def log_commands(path: Path, good: Path, out_dir: Path) -> list[tuple[str, list[str]]]:
-    return [("info", ["info", str(path)]), ("replay --check", ["replay", "--check", str(path)]),
-            ("report", ["report", str(path), "--video", "none", "--out", str(out_dir)]),
-            ("compare", ["compare", str(path), str(good)])]
+    return [
+        ("info", ["info", str(path)]),
+        ("replay --check", ["replay", "--check", str(path)]),
+        ("report", ["report", str(path), "--video", "none", "--out", str(out_dir)]),
+        ("compare", ["compare", str(path), str(good)]),
+    ]
 
 
 def judge_log(command: str, o: Outcome, case: Case) -> None:
@@ -1078,6 +1392,7 @@ class FrameStats:
 
 def _codec() -> Any:
     from abs_mj.can_bridge.dbc import Codec
+
     return Codec()
 
 
@@ -1109,14 +1424,21 @@ class FrameSource:
         self.ids = sorted(self.codec.known_ids())
         self._count: dict[str, int] = {}
 
-    def valid(self, name: str, sig: Mapping[str, float] | None = None, *, cs: int = 0,
-              repeat: bool = False) -> bytes:
+    def valid(
+        self,
+        name: str,
+        sig: Mapping[str, float] | None = None,
+        *,
+        cs: int = 0,
+        repeat: bool = False,
+    ) -> bytes:
         c = self.codec.next_counter(name, repeat=repeat)
-        return self.codec.encode(name,
-                                 dict(
-                                     sig) if sig is not None else _random_signals(
-                                         self.codec, name, self.rng),
-                                 counter=c, checksum_offset=cs)
+        return self.codec.encode(
+            name,
+            dict(sig) if sig is not None else _random_signals(self.codec, name, self.rng),
+            counter=c,
+            checksum_offset=cs,
+        )
 
     def next(self) -> tuple[int, bytes, bool, bool, bool, bool]:
         rng, mode = self.rng, self.mode
@@ -1143,6 +1465,7 @@ class FrameSource:
                 return ident, self.valid(name, repeat=True), ext, rem, err, fd
             if name.startswith("BRAKE_CMD"):  # FRESH = 0 carrying DECREASE (and other odd flags)
                 from abs_mj.can_bridge import dbc
+
                 sig = _random_signals(self.codec, name, rng)
                 sig.update(CMD_KIND=dbc.KIND_VALVE, VALVE_MODE=dbc.VALVE_DECREASE, FRESH=0)
                 return ident, self.valid(name, sig), ext, rem, err, fd
@@ -1155,7 +1478,7 @@ class FrameSource:
             elif k == 1:
                 err = True
             elif k == 2:
-                fd = True       # an FD frame with the DBC length
+                fd = True  # an FD frame with the DBC length
             else:
                 fd = True
                 data = data + bytes(int(rng.choice([4, 8, 16, 56])))
@@ -1189,8 +1512,12 @@ def _controller_names() -> tuple[str, ...]:
     """The registered controllers that can run on a CAN node (the CAN path refuses the ones that
     need plant truth, so a node never holds one)."""
     from abs_mj import controllers
-    return tuple(n for n in sorted(controllers.REGISTRY)
-                 if not getattr(controllers.make(n), "needs_truth", False))
+
+    return tuple(
+        n
+        for n in sorted(controllers.REGISTRY)
+        if not getattr(controllers.make(n), "needs_truth", False)
+    )
 
 
 def _make_ctrl_node(name: str, wheel: str, bus: Any) -> Any:
@@ -1200,9 +1527,14 @@ def _make_ctrl_node(name: str, wheel: str, bus: Any) -> Any:
 
     codec = _codec()
     port = Port(codec, bus=bus, name=f"ctrl_{wheel}")
-    return ControllerNode(bus, controllers.make(name), wheel=wheel,
-                          settings=ControllerNodeSettings(),
-                          codec=codec, port=port)
+    return ControllerNode(
+        bus,
+        controllers.make(name),
+        wheel=wheel,
+        settings=ControllerNodeSettings(),
+        codec=codec,
+        port=port,
+    )
 
 
 def _make_hu(bus: Any, *, coordinator: bool, torque_gain: bool = True, scope: str = "wheel") -> Any:
@@ -1216,19 +1548,33 @@ def _make_hu(bus: Any, *, coordinator: bool, torque_gain: bool = True, scope: st
         kw = {"torque_gain_nm_per_pa": (1e-3,) * 4} if torque_gain else {}
         coord = controllers.make_coordinator("rule_based", **kw)
     codec = _codec()
-    return HydraulicUnitNode(bus=bus, wheels=dbc.WHEEL_KEYS, port=Port(codec, bus=bus, name="hu"),
-                             settings=HydraulicUnitSettings(),
-                             view_settings=ControllerNodeSettings(),
-                             command_stale_s=[0.0075] * 4, coordinator=coord, fallback_scope=scope,
-                             nominal_radius_m=0.316)
+    return HydraulicUnitNode(
+        bus=bus,
+        wheels=dbc.WHEEL_KEYS,
+        port=Port(codec, bus=bus, name="hu"),
+        settings=HydraulicUnitSettings(),
+        view_settings=ControllerNodeSettings(),
+        command_stale_s=[0.0075] * 4,
+        coordinator=coord,
+        fallback_scope=scope,
+        nominal_radius_m=0.316,
+    )
 
 
 def _msg(ident: int, data: bytes, ext: bool, rem: bool, err: bool, fd: bool, t: float) -> Any:
     import can
-    return can.Message(arbitration_id=ident, data=data, dlc=len(data), is_extended_id=ext,
-                       is_remote_frame=rem,
-                       is_error_frame=err, is_fd=fd, timestamp=t if math.isfinite(t) else 0.0,
-                       check=False)
+
+    return can.Message(
+        arbitration_id=ident,
+        data=data,
+        dlc=len(data),
+        is_extended_id=ext,
+        is_remote_frame=rem,
+        is_error_frame=err,
+        is_fd=fd,
+        timestamp=t if math.isfinite(t) else 0.0,
+        check=False,
+    )
 
 
 @dataclass
@@ -1237,54 +1583,98 @@ class FrameCase:
     label: str
     seed: int
     n_frames: int
-    frame_mode: str = "random"     # random, valid, faulty, flags
-    clock_mode: str = "monotone"   # monotone, back, jump, nonfinite
+    frame_mode: str = "random"  # random, valid, faulty, flags
+    clock_mode: str = "monotone"  # monotone, back, jump, nonfinite
     target: str = "all"  # all, hu_coord, bench, known_mixed_rear, known_negative_torque
 
 
 def frame_cases(total: int = 100_000, seed: int = 0) -> dict[str, list[FrameCase]]:
     """Sequences of frames and times by category; ``total`` frames over the random categories."""
-    plan = [("random ids and payloads", "random", "monotone", "all", 0.25),
-            ("DBC frames, random signals", "valid", "monotone", "all", 0.2),
-            ("bad CRC / repeated counter / FRESH=0 DECREASE", "faulty", "monotone", "all", 0.15),
-            ("remote, error and FD frames", "flags", "monotone", "all", 0.1),
-            ("clock steps back", "valid", "back", "all", 0.1),
-            ("clock jumps", "valid", "jump", "all", 0.1),
-            ("non-finite times", "valid", "nonfinite", "all", 0.05),
-            ("mixed command kinds at the unit", "valid", "monotone", "hu_coord", 0.05)]
+    plan = [
+        ("random ids and payloads", "random", "monotone", "all", 0.25),
+        ("DBC frames, random signals", "valid", "monotone", "all", 0.2),
+        ("bad CRC / repeated counter / FRESH=0 DECREASE", "faulty", "monotone", "all", 0.15),
+        ("remote, error and FD frames", "flags", "monotone", "all", 0.1),
+        ("clock steps back", "valid", "back", "all", 0.1),
+        ("clock jumps", "valid", "jump", "all", 0.1),
+        ("non-finite times", "valid", "nonfinite", "all", 0.05),
+        ("mixed command kinds at the unit", "valid", "monotone", "hu_coord", 0.05),
+    ]
     cats: dict[str, list[FrameCase]] = {}
     per_seq = 1000
     k = 0
     for cat, fm, cm, target, share in plan:
         n = max(1, round(total * share / per_seq))
         for i in range(n):
-            cats.setdefault(cat, []).append(FrameCase(cat, f"{cat} #{i} (seed {seed * 1000 + k})",
-                                                      seed * 1000 + k, per_seq, fm, cm, target))
+            cats.setdefault(cat, []).append(
+                FrameCase(
+                    cat,
+                    f"{cat} #{i} (seed {seed * 1000 + k})",
+                    seed * 1000 + k,
+                    per_seq,
+                    fm,
+                    cm,
+                    target,
+                )
+            )
             k += 1
-    cats[
-        "python-can virtual bus (Bench)"] = [
-            FrameCase("python-can virtual bus (Bench)", "bench", seed * 1000 + 999,
-                                                        2000, "random", "monotone", "bench")]
+    cats["python-can virtual bus (Bench)"] = [
+        FrameCase(
+            "python-can virtual bus (Bench)",
+            "bench",
+            seed * 1000 + 999,
+            2000,
+            "random",
+            "monotone",
+            "bench",
+        )
+    ]
     cats["known: rear PressureDemand + TorqueDemand"] = [
-        FrameCase("known: rear PressureDemand + TorqueDemand", "rl PressureDemand, rr TorqueDemand",
-                  0, 8,
-                  target="known_mixed_rear")]
+        FrameCase(
+            "known: rear PressureDemand + TorqueDemand",
+            "rl PressureDemand, rr TorqueDemand",
+            0,
+            8,
+            target="known_mixed_rear",
+        )
+    ]
     cats["known: negative TorqueDemand, clock back"] = [
-        FrameCase("known: negative TorqueDemand, clock back",
-                  "GMA armed at 1.0 s, then t steps back to 0.9 s", 0, 40,
-                  target="known_negative_torque")]
+        FrameCase(
+            "known: negative TorqueDemand, clock back",
+            "GMA armed at 1.0 s, then t steps back to 0.9 s",
+            0,
+            40,
+            target="known_negative_torque",
+        )
+    ]
     return cats
 
 
-def _cmd_sig(kind: int, *, mode: int = 0, bar: float = 0.0, nm: float = 0.0, fresh: int = 1,
-             fallback: int = 0) -> dict[str, float]:
-    return {"CMD_KIND": kind, "VALVE_MODE": mode, "ACTIVE": int(kind != 0), "FALLBACK": fallback,
-            "FRESH": fresh, "PRESSURE_DEMAND": bar, "TORQUE_DEMAND": nm, "FAULT_CODE": 0,
-            "SRC_COUNTER": 0}
+def _cmd_sig(
+    kind: int,
+    *,
+    mode: int = 0,
+    bar: float = 0.0,
+    nm: float = 0.0,
+    fresh: int = 1,
+    fallback: int = 0,
+) -> dict[str, float]:
+    return {
+        "CMD_KIND": kind,
+        "VALVE_MODE": mode,
+        "ACTIVE": int(kind != 0),
+        "FALLBACK": fallback,
+        "FRESH": fresh,
+        "PRESSURE_DEMAND": bar,
+        "TORQUE_DEMAND": nm,
+        "FAULT_CODE": 0,
+        "SRC_COUNTER": 0,
+    }
 
 
-def _guard(stats: FrameStats, api: str, example: str, fn: Callable[..., Any], *args: Any,
-           **kw: Any) -> Any:
+def _guard(
+    stats: FrameStats, api: str, example: str, fn: Callable[..., Any], *args: Any, **kw: Any
+) -> Any:
     stats.calls[api] += 1
     try:
         return fn(*args, **kw)
@@ -1302,16 +1692,28 @@ def run_frame_case(fc: FrameCase, stats: FrameStats) -> None:
     if fc.target == "known_mixed_rear":
         src = FrameSource(rng, "valid")
         hu = _make_hu(_Queue(), coordinator=True)
-        cmds = {"fl": _cmd_sig(dbc.KIND_VALVE, mode=dbc.VALVE_HOLD),
-                "fr": _cmd_sig(dbc.KIND_VALVE, mode=dbc.VALVE_HOLD),
-                "rl": _cmd_sig(dbc.KIND_PRESSURE, bar=40.0),
-                "rr": _cmd_sig(dbc.KIND_TORQUE, nm=300.0)}
+        cmds = {
+            "fl": _cmd_sig(dbc.KIND_VALVE, mode=dbc.VALVE_HOLD),
+            "fr": _cmd_sig(dbc.KIND_VALVE, mode=dbc.VALVE_HOLD),
+            "rl": _cmd_sig(dbc.KIND_PRESSURE, bar=40.0),
+            "rr": _cmd_sig(dbc.KIND_TORQUE, nm=300.0),
+        }
         t = 0.0
         for _ in range(2):
             for w, sig in cmds.items():
                 name = dbc.command_message(w)
-                hu.receive(_msg(src.codec.frame_id(name), src.valid(name, sig), False, False, False,
-                                False, t), t)
+                hu.receive(
+                    _msg(
+                        src.codec.frame_id(name),
+                        src.valid(name, sig),
+                        False,
+                        False,
+                        False,
+                        False,
+                        t,
+                    ),
+                    t,
+                )
                 stats.frames += 1
             _guard(stats, "HydraulicUnitNode.update", fc.label, hu.update, t, combine_due=True)
             t += 0.005
@@ -1326,18 +1728,39 @@ def run_frame_case(fc: FrameCase, stats: FrameStats) -> None:
             for w in dbc.WHEEL_KEYS:
                 name = dbc.command_message(w)
                 sig = _cmd_sig(dbc.KIND_TORQUE, nm=1500.0 if w == "fl" else 100.0)
-                hu.receive(_msg(src.codec.frame_id(name), src.valid(name, sig), False, False, False,
-                                False, t), t)
+                hu.receive(
+                    _msg(
+                        src.codec.frame_id(name),
+                        src.valid(name, sig),
+                        False,
+                        False,
+                        False,
+                        False,
+                        t,
+                    ),
+                    t,
+                )
                 pname = dbc.pressure_message(w)
                 psig = {"WHEEL_PRESSURE": 120.0 if w == "fl" else 0.0, "MASTER_PRESSURE": 150.0}
-                hu.receive(_msg(src.codec.frame_id(pname), src.valid(pname, psig), False, False,
-                                False, False, t), t)
+                hu.receive(
+                    _msg(
+                        src.codec.frame_id(pname),
+                        src.valid(pname, psig),
+                        False,
+                        False,
+                        False,
+                        False,
+                        t,
+                    ),
+                    t,
+                )
                 stats.frames += 2
             _guard(stats, "HydraulicUnitNode.update", fc.label, hu.update, t, combine_due=True)
         stats.swallowed["HydraulicUnitNode.view"] += hu.view.counters["handler_error"]
         return
     if fc.target == "bench":
         from abs_mj.can_testing import Bench
+
         with Bench() as bench:
             node = _make_ctrl_node("rule_based", "fl", bench.node_bus())
             hu = _make_hu(bench.node_bus(), coordinator=True)
@@ -1351,8 +1774,14 @@ def run_frame_case(fc: FrameCase, stats: FrameStats) -> None:
                     _guard(stats, "ControllerNode.poll", fc.label, node.poll, t)
                     _guard(stats, "HydraulicUnitNode.poll", fc.label, hu.poll, t)
                     _guard(stats, "ControllerNode.control", fc.label, node.control, t)
-                    _guard(stats, "HydraulicUnitNode.update", fc.label, hu.update, t,
-                           combine_due=i % 8 == 0)
+                    _guard(
+                        stats,
+                        "HydraulicUnitNode.update",
+                        fc.label,
+                        hu.update,
+                        t,
+                        combine_due=i % 8 == 0,
+                    )
                     bench.read()
             stats.swallowed["ControllerNode.view"] += node.view.counters["handler_error"]
             stats.swallowed["HydraulicUnitNode.view"] += hu.view.counters["handler_error"]
@@ -1367,10 +1796,18 @@ def run_frame_case(fc: FrameCase, stats: FrameStats) -> None:
     ctrl_name = names[int(rng.integers(len(names)))]
     node = _guard(stats, "ControllerNode()", fc.label, _make_ctrl_node, ctrl_name, wheel, _Queue())
     coord = fc.target == "hu_coord" or rng.random() < 0.5
-    hu = _make_hu(_Queue(), coordinator=coord, torque_gain=bool(rng.random() < 0.7),
-                  scope="all" if rng.random() < 0.5 else "wheel")
-    view = BusView(src.codec, wheels=dbc.WHEEL_KEYS, settings=ControllerNodeSettings(),
-                   listen=frozenset(src.names))
+    hu = _make_hu(
+        _Queue(),
+        coordinator=coord,
+        torque_gain=bool(rng.random() < 0.7),
+        scope="all" if rng.random() < 0.5 else "wheel",
+    )
+    view = BusView(
+        src.codec,
+        wheels=dbc.WHEEL_KEYS,
+        settings=ControllerNodeSettings(),
+        listen=frozenset(src.names),
+    )
     qview = _Queue()
     label = f"{fc.label}, controller {ctrl_name} on {wheel}, coordinator {coord}"
     for i in range(fc.n_frames):
@@ -1378,15 +1815,35 @@ def run_frame_case(fc: FrameCase, stats: FrameStats) -> None:
             w = dbc.WHEEL_KEYS[i % 4]
             name = dbc.command_message(w)
             kind = int(rng.integers(0, 4))
-            sig = _cmd_sig(kind, mode=int(rng.integers(0, 3)), bar=float(rng.uniform(0, 200)),
-                           nm=float(rng.uniform(0, 3000)), fresh=int(rng.random() < 0.8))
-            ident, data, ext, rem, err, fd = src.codec.frame_id(
-                name), src.valid(name, sig), False, False, False, False
+            sig = _cmd_sig(
+                kind,
+                mode=int(rng.integers(0, 3)),
+                bar=float(rng.uniform(0, 200)),
+                nm=float(rng.uniform(0, 3000)),
+                fresh=int(rng.random() < 0.8),
+            )
+            ident, data, ext, rem, err, fd = (
+                src.codec.frame_id(name),
+                src.valid(name, sig),
+                False,
+                False,
+                False,
+                False,
+            )
             if i % 8 == 0:
                 pname = dbc.pressure_message(w)
-                hu.receive(_msg(src.codec.frame_id(pname),
-                                src.valid(pname, _random_signals(src.codec, pname, rng)),
-                                False, False, False, False, clock.t), clock.t)
+                hu.receive(
+                    _msg(
+                        src.codec.frame_id(pname),
+                        src.valid(pname, _random_signals(src.codec, pname, rng)),
+                        False,
+                        False,
+                        False,
+                        False,
+                        clock.t,
+                    ),
+                    clock.t,
+                )
         else:
             ident, data, ext, rem, err, fd = src.next()
         t = clock.next()
@@ -1396,8 +1853,18 @@ def run_frame_case(fc: FrameCase, stats: FrameStats) -> None:
         if node is not None:
             _guard(stats, "ControllerNode.receive", ex, node.receive, m, t)
         _guard(stats, "HydraulicUnitNode.receive", ex, hu.receive, m, t)
-        acc = _guard(stats, "BusView.feed", ex, view.feed, ident, data, t, is_extended_id=ext,
-                     is_remote_frame=rem, is_error_frame=err)
+        acc = _guard(
+            stats,
+            "BusView.feed",
+            ex,
+            view.feed,
+            ident,
+            data,
+            t,
+            is_extended_id=ext,
+            is_remote_frame=rem,
+            is_error_frame=err,
+        )
         if acc and fd:
             stats.findings["FD frame accepted as classic (BusView.feed)"] += 1
         qview.put(m)
@@ -1408,15 +1875,25 @@ def run_frame_case(fc: FrameCase, stats: FrameStats) -> None:
             _guard(stats, "ControllerNode.poll", ex, node.poll, t)
             _guard(stats, "ControllerNode.control", ex, node.control, t)
         if i % 2 == 1:
-            _guard(stats, "HydraulicUnitNode.update", ex, hu.update, t,
-                   combine_due=bool(rng.random() < 0.5))
+            _guard(
+                stats,
+                "HydraulicUnitNode.update",
+                ex,
+                hu.update,
+                t,
+                combine_due=bool(rng.random() < 0.5),
+            )
         if i % 50 == 0:
             hu.bus.put(m)
             _guard(stats, "HydraulicUnitNode.poll", ex, hu.poll, t)
     for w in dbc.WHEEL_KEYS:
         st = hu.view.commands[w]
-        if st is not None and not st.fresh and is_release(st.command) \
-                and is_release(hu.applied[dbc.WHEEL_KEYS.index(w)]):
+        if (
+            st is not None
+            and not st.fresh
+            and is_release(st.command)
+            and is_release(hu.applied[dbc.WHEEL_KEYS.index(w)])
+        ):
             stats.findings["FRESH=0 DECREASE applied by the unit at the end of a sequence"] += 1
     if node is not None:
         stats.swallowed["ControllerNode.view"] += node.view.counters["handler_error"]
@@ -1434,8 +1911,10 @@ def run_scenario_case(case: Case, tmp: Path) -> list[Outcome]:
     old = os.getcwd()
     os.chdir(tmp)  # relative [can] log files, MUJOCO_LOG.TXT and runs/ stay in the case's folder
     try:
-        return [run_command(cmd, argv, expect=case.expect, input_path=path)
-                for cmd, argv in scenario_commands(path)]
+        return [
+            run_command(cmd, argv, expect=case.expect, input_path=path)
+            for cmd, argv in scenario_commands(path)
+        ]
     finally:
         os.chdir(old)
 
@@ -1476,20 +1955,30 @@ class Tally:
             for p in o.problems:
                 if p == "traceback":
                     self.tracebacks[(case.kind, case.category)] += 1
-                    key = (o.command, first_line(o.exc, tmp) if o.exc is not None else
-                           o.stderr.strip().splitlines()[0][:140], o.where)
-                    g = self.groups.setdefault(key,
-                                               {"n": 0,
-                                                "example": f"[{case.category}] {case.label}",
-                                                     "categories": Counter()})
+                    key = (
+                        o.command,
+                        first_line(o.exc, tmp)
+                        if o.exc is not None
+                        else o.stderr.strip().splitlines()[0][:140],
+                        o.where,
+                    )
+                    g = self.groups.setdefault(
+                        key,
+                        {
+                            "n": 0,
+                            "example": f"[{case.category}] {case.label}",
+                            "categories": Counter(),
+                        },
+                    )
                     g["n"] += 1
                     g["categories"][case.category] += 1
                 else:
                     self.flags[(case.kind, case.category, p)] += 1
                     err = o.stderr.strip().replace(str(tmp), "<tmp>")
                     key = (o.command, p, case.category)
-                    g = self.flag_groups.setdefault(key, {"n": 0, "example": case.label,
-                                                          "message": err[:300]})
+                    g = self.flag_groups.setdefault(
+                        key, {"n": 0, "example": case.label, "message": err[:300]}
+                    )
                     g["n"] += 1
 
     def category_tracebacks(self, kind: str, category: str) -> int:

@@ -43,8 +43,14 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from abs_mj.tyre import FrictionModel
-from abs_mj.tyre_force import (AeroParams, SurfaceConstants, TyreParams, drag_force,
-                               rolling_resistance_moment, slip_limit)
+from abs_mj.tyre_force import (
+    AeroParams,
+    SurfaceConstants,
+    TyreParams,
+    drag_force,
+    rolling_resistance_moment,
+    slip_limit,
+)
 
 #: Li, Du, Li 2020 Table 1 (and ``models/quarter_car_rigid.xml``): travelling mass m = 400 kg
 #: (body 399 kg + wheel 1 kg), wheel inertia J = 1 kg m^2; g as in the model's <option>.
@@ -86,7 +92,9 @@ class TorqueInput:
     the torque it applied (a 0.25 ms shift at dt = 0.5 ms: ~7 mm of stopping distance at 30 m/s).
     """
 
-    def __init__(self, t_s: Sequence[float], torque_nm: Sequence[float], *, shift_s: float = 0.0) -> None:
+    def __init__(
+        self, t_s: Sequence[float], torque_nm: Sequence[float], *, shift_s: float = 0.0
+    ) -> None:
         t: list[float] = []
         T: list[float] = []
         for ti, Ti in zip(t_s, torque_nm):
@@ -211,10 +219,13 @@ class _Equations:
 
     def rest_torque(self, v: float, omega: float, u: float) -> float:
         """Wheel torque other than the brake [N m]: -R Fx + M_rr(omega)."""
-        return (-self.R * self.fx(v, omega, u)
-                + rolling_resistance_moment(self.p, load_n=self.fz, omega_radps=omega, radius_m=self.R))
+        return -self.R * self.fx(v, omega, u) + rolling_resistance_moment(
+            self.p, load_n=self.fz, omega_radps=omega, radius_m=self.R
+        )
 
-    def outward_rate(self, t: float, y: np.ndarray, locked: bool, clamp: int, spin_sign: float) -> float:
+    def outward_rate(
+        self, t: float, y: np.ndarray, locked: bool, clamp: int, spin_sign: float
+    ) -> float:
         """How fast the free deflection ODE would push u out of the bound at u = clamp * bound
         [m/s], relative to the bound's own motion (> 0: u is carried by the bound)."""
         v, omega = y[1], (0.0 if locked else y[2])
@@ -229,7 +240,9 @@ class _Equations:
         return max(-b, min(b, u))
 
     # -- right-hand side ------------------------------------------------------------------------
-    def rhs(self, t: float, y: np.ndarray, locked: bool, clamp: int, spin_sign: float) -> list[float]:
+    def rhs(
+        self, t: float, y: np.ndarray, locked: bool, clamp: int, spin_sign: float
+    ) -> list[float]:
         x, v, omega, u = y
         if locked:
             omega = 0.0
@@ -249,10 +262,23 @@ class _Equations:
         return [v, dv, domega, du]
 
 
-def simulate(car: QuarterCar, torque: TorqueInput, *, x0_m: float, v0_mps: float, omega0_radps: float,
-             u0_m: float = 0.0, t0_s: float = 0.0, t_end_s: float = 30.0, stop_speed_mps: float = 0.05,
-             method: str = "LSODA", rtol: float = 1e-8, atol: Sequence[float] = (1e-9, 1e-9, 1e-7, 1e-11),
-             max_step_s: float = 1e-3, max_segments: int = 10_000) -> ReferenceResult:
+def simulate(
+    car: QuarterCar,
+    torque: TorqueInput,
+    *,
+    x0_m: float,
+    v0_mps: float,
+    omega0_radps: float,
+    u0_m: float = 0.0,
+    t0_s: float = 0.0,
+    t_end_s: float = 30.0,
+    stop_speed_mps: float = 0.05,
+    method: str = "LSODA",
+    rtol: float = 1e-8,
+    atol: Sequence[float] = (1e-9, 1e-9, 1e-7, 1e-11),
+    max_step_s: float = 1e-3,
+    max_segments: int = 10_000,
+) -> ReferenceResult:
     """Integrate the hybrid quarter car from the given state until |v| < stop_speed (or t_end).
 
     LSODA by default: below V_low the low-speed damping makes the wheel mode stiff (R^2 c / J ~
@@ -281,32 +307,47 @@ def simulate(car: QuarterCar, torque: TorqueInput, *, x0_m: float, v0_mps: float
 
         def ev_stop(t, y):
             return abs(y[1]) - stop_speed_mps
+
         ev_stop.terminal, ev_stop.direction = True, -1
 
         def ev_spin_zero(t, y):  # omega reaches 0 (from the side it is turning)
-            return spin_sign * y[2]
+            return spin_sign * y[2]  # noqa: B023  (used within this iteration)
+
         ev_spin_zero.terminal, ev_spin_zero.direction = True, -1
 
         def ev_unlock(t, y):  # the rest of the wheel torque exceeds the brake's holding torque
-            ue = eq.u_eff(y[1], y[3], clamp)
+            ue = eq.u_eff(y[1], y[3], clamp)  # noqa: B023
             return abs(eq.rest_torque(y[1], 0.0, ue)) - torque(t)
+
         ev_unlock.terminal, ev_unlock.direction = True, 1
 
         def ev_clamp(t, y):  # the deflection reaches the slip limit
             return abs(y[3]) - eq.bound(y[1])
+
         ev_clamp.terminal, ev_clamp.direction = True, 1
 
         def ev_unclamp(t, y):  # the free ODE points back inside faster than the bound moves
-            return eq.outward_rate(t, y, locked, clamp, spin_sign) + RATE_TOL_MPS
+            return eq.outward_rate(t, y, locked, clamp, spin_sign) + RATE_TOL_MPS  # noqa: B023
+
         ev_unclamp.terminal, ev_unclamp.direction = True, -1
 
         evs = [ev_stop, ev_unlock if locked else ev_spin_zero, ev_unclamp if clamp else ev_clamp]
         names = ["stop", "unlock" if locked else "spin_zero", "unclamp" if clamp else "clamp"]
+
         def f(t, y, _l=locked, _c=clamp, _s=spin_sign):
             return eq.rhs(t, y, _l, _c, _s)
 
-        sol = solve_ivp(f, (t, t_end_s), y, method=method, rtol=rtol, atol=np.asarray(atol),
-                        max_step=max_step_s, events=evs, dense_output=True)
+        sol = solve_ivp(
+            f,
+            (t, t_end_s),
+            y,
+            method=method,
+            rtol=rtol,
+            atol=np.asarray(atol),
+            max_step=max_step_s,
+            events=evs,
+            dense_output=True,
+        )
         if sol.status < 0:
             raise RuntimeError(f"reference integration failed at t = {t}: {sol.message}")
         segments.append(Segment(t0=t, t1=float(sol.t[-1]), locked=locked, clamp=clamp, sol=sol.sol))
@@ -344,5 +385,10 @@ def simulate(car: QuarterCar, torque: TorqueInput, *, x0_m: float, v0_mps: float
     else:
         raise RuntimeError(f"reference integration: more than {max_segments} mode switches")
 
-    return ReferenceResult(t=np.concatenate(ts), y=np.concatenate(ys, axis=1), segments=segments,
-                           events=events, t_stop=t_stop)
+    return ReferenceResult(
+        t=np.concatenate(ts),
+        y=np.concatenate(ys, axis=1),
+        segments=segments,
+        events=events,
+        t_stop=t_stop,
+    )

@@ -28,11 +28,18 @@ CONTROLLERS = ("rule_based", "pi_slip", "constant_slip")
 SPLIT = "split_mu_100_abs"
 MAX_SPLIT_YAW_DPS = 40.0
 """Split-mu yaw bound [deg/s]: rule_based measures 18, the uncoordinated constant_slip spun at 100+."""
-MAX_DISTANCE_OVER_LOCKED = {"stop_100_dry_asphalt_abs": 0.95, "stop_100_wet_asphalt_abs": 0.9,
-                            "stop_100_snow_abs": 0.9}
+MAX_DISTANCE_OVER_LOCKED = {
+    "stop_100_dry_asphalt_abs": 0.95,
+    "stop_100_wet_asphalt_abs": 0.9,
+    "stop_100_snow_abs": 0.9,
+}
 """An ABS must stop shorter than locked wheels on the homogeneous surfaces (fraction of the 'none'
 row of docs/matrix.csv: 52.4 / 75.9 / 278.7 m)."""
-LOCKED_M = {"stop_100_dry_asphalt_abs": 52.4, "stop_100_wet_asphalt_abs": 75.9, "stop_100_snow_abs": 278.7}
+LOCKED_M = {
+    "stop_100_dry_asphalt_abs": 52.4,
+    "stop_100_wet_asphalt_abs": 75.9,
+    "stop_100_snow_abs": 278.7,
+}
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +71,11 @@ def test_stops_on_every_scenario_without_error(results, name):
 def test_no_lock_above_15kmh_on_homogeneous_surfaces(results, name):
     for scn in HOMOGENEOUS:
         m = results[name, scn].metrics
-        assert max(m["lock_time_above_15kmh_s"].values()) == 0.0, (name, scn, m["lock_time_above_15kmh_s"])
+        assert max(m["lock_time_above_15kmh_s"].values()) == 0.0, (
+            name,
+            scn,
+            m["lock_time_above_15kmh_s"],
+        )
         assert m["stopping_distance_m"] < MAX_DISTANCE_OVER_LOCKED[scn] * LOCKED_M[scn], (name, scn)
 
 

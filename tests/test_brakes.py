@@ -109,7 +109,12 @@ def test_increase_trajectory_matches_ivp_at_every_sample():
     t_eval = DT * np.arange(1, n + 1)
     sol = solve_ivp(
         lambda t, y: [A_INC * max(pm_bar - y[0], 0.0) ** N_INC],
-        (0.0, t_eval[-1]), [0.0], t_eval=t_eval, rtol=1e-10, atol=1e-9, max_step=2e-4,
+        (0.0, t_eval[-1]),
+        [0.0],
+        t_eval=t_eval,
+        rtol=1e-10,
+        atol=1e-9,
+        max_step=2e-4,
     )
     assert np.max(np.abs(np.array(ours) - sol.y[0])) < 0.01  # bar
 
@@ -192,7 +197,9 @@ def test_torque_demand_converted_through_gain():
     for _ in range(3000):
         m.step(master_pressure_pa=150 * BAR, command=TorqueDemand(t_star))
         assert m.torque_nm <= t_star + 1e-9
-    assert m.pressure_pa == pytest.approx(t_star / m.torque_gain_nm_per_pa, abs=m.params.demand_band_pa)
+    assert m.pressure_pa == pytest.approx(
+        t_star / m.torque_gain_nm_per_pa, abs=m.params.demand_band_pa
+    )
 
 
 def test_none_follows_master_never_above():
@@ -234,7 +241,9 @@ def test_torque_is_2_p_a_mu_r():
 # ------------------------------------------------------------------ dead time
 
 
-@pytest.mark.parametrize("dead_s,dt_s", [(0.035, 0.0005), (0.02, 0.001), (0.0337, 0.001), (0.0, 0.0005), (0.1, 0.002)])
+@pytest.mark.parametrize(
+    "dead_s,dt_s", [(0.035, 0.0005), (0.02, 0.001), (0.0337, 0.001), (0.0, 0.0005), (0.1, 0.002)]
+)
 def test_dead_time_delays_by_exact_steps(dead_s, dt_s):
     n = round(dead_s / dt_s)
     assert dead_time_steps(dead_time_s=dead_s, dt_s=dt_s) == n
@@ -264,7 +273,10 @@ def test_brake_system_dead_time_and_initial_none():
     for _ in range(300):
         bs.step(dt_s=dt, pedal=1.0, commands=[HOLD] * 4)
         hist.append((bs.pressure_pa[0], bs.valve_mode[0]))
-    assert all(hist[k][1] is ValveMode.INCREASE and hist[k][0] > (hist[k - 1][0] if k else 0.0) for k in range(n))
+    assert all(
+        hist[k][1] is ValveMode.INCREASE and hist[k][0] > (hist[k - 1][0] if k else 0.0)
+        for k in range(n)
+    )
     assert all(h == (hist[n - 1][0], ValveMode.HOLD) for h in hist[n:])
     p = list(bs.pressure_pa)
     assert p[0] > 1 * BAR
@@ -293,7 +305,9 @@ def test_pedal_ramp_and_proportioning():
     assert steps_full * DT == pytest.approx(0.25, abs=DT)
     # knee point: rear = knee + slope (p - knee) above the knee
     pm = pp.max_pressure_pa
-    assert ped.rear_pressure_pa == pytest.approx(pp.knee_pressure_pa + pp.knee_slope * (pm - pp.knee_pressure_pa))
+    assert ped.rear_pressure_pa == pytest.approx(
+        pp.knee_pressure_pa + pp.knee_slope * (pm - pp.knee_pressure_pa)
+    )
     assert proportioned_pressure_pa(pp, master_pressure_pa=20 * BAR) == pytest.approx(20 * BAR)
     p2 = PedalParams(rear_ratio=0.8, knee_slope=1.0)
     assert proportioned_pressure_pa(p2, master_pressure_pa=100 * BAR) == pytest.approx(80 * BAR)
@@ -330,7 +344,9 @@ def test_pressure_never_exceeds_master_under_increase():
     bs = BrakeSystem(n_wheels=4, dt_s=DT)
     for k in range(3000):
         pedal = 1.0 if k < 1500 else 0.3
-        bs.step(dt_s=DT, pedal=pedal, commands=[INC, PressureDemand(200 * BAR), TorqueDemand(1e5), None])
+        bs.step(
+            dt_s=DT, pedal=pedal, commands=[INC, PressureDemand(200 * BAR), TorqueDemand(1e5), None]
+        )
         if k < 1500:  # rising master: strictly through the inlet
             assert bs.pressure_pa[0] <= bs.front_pressure_pa
             assert bs.pressure_pa[1] <= bs.front_pressure_pa
@@ -353,7 +369,9 @@ def test_quantiser_has_exactly_seven_levels():
     assert q.quantise(124.9) == 0.0
     assert q.quantise(125.0) == 250.0
     assert q.quantise(1e9) == 1500.0
-    q5 = QuantisedTorqueActuator(params=QuantiserParams(levels=5, max_torque_nm=1000.0), dt_s=DT, dead_time_s=0.0)
+    q5 = QuantisedTorqueActuator(
+        params=QuantiserParams(levels=5, max_torque_nm=1000.0), dt_s=DT, dead_time_s=0.0
+    )
     assert q5.levels_nm == (0.0, 250.0, 500.0, 750.0, 1000.0)
 
 
@@ -378,7 +396,11 @@ def test_regen_first_order_with_dead_time_matches_analytic():
     for k in range(400):
         r.step(torque_nm=ref)
         t = (k + 1) * DT
-        expected = 0.0 if t < rp.dead_time_s else ref * (1.0 - math.exp(-(t - rp.dead_time_s) / rp.time_constant_s))
+        expected = (
+            0.0
+            if t < rp.dead_time_s
+            else ref * (1.0 - math.exp(-(t - rp.dead_time_s) / rp.time_constant_s))
+        )
         assert r.torque_nm == pytest.approx(expected, abs=1e-9)
     # torque limit
     r.reset()
@@ -428,7 +450,12 @@ def test_electric_motor_obeys_dash_eq17():
         # eq. (17): V = (L/Km) dT/dt + (R/Km) T + Kb w, midpoint residual over the step
         dTdt = (t - prev_t) / DT
         t_mid = 0.5 * (t + prev_t)
-        resid = mp.inductance_h / mp.torque_constant_nm_per_a * dTdt + mp.resistance_ohm / mp.torque_constant_nm_per_a * t_mid + mp.back_emf_v_s_per_rad * omega - v
+        resid = (
+            mp.inductance_h / mp.torque_constant_nm_per_a * dTdt
+            + mp.resistance_ohm / mp.torque_constant_nm_per_a * t_mid
+            + mp.back_emf_v_s_per_rad * omega
+            - v
+        )
         assert abs(resid) < 1e-3 * abs(v) + 1e-6
         prev_t = t
     assert e.brake_torque_nm == pytest.approx(1000.0, rel=1e-6)
@@ -437,18 +464,26 @@ def test_electric_motor_obeys_dash_eq17():
     tau_steps = round(mp.time_constant_s / DT)
     for _ in range(tau_steps):
         e2.step_torque(torque_nm=1000.0, wheel_speed_rad_s=omega)
-    assert e2.brake_torque_nm == pytest.approx(1000.0 * (1 - math.exp(-tau_steps * DT / mp.time_constant_s)), rel=1e-9)
+    assert e2.brake_torque_nm == pytest.approx(
+        1000.0 * (1 - math.exp(-tau_steps * DT / mp.time_constant_s)), rel=1e-9
+    )
 
 
 def test_brake_system_accepts_all_command_forms_for_every_actuator():
     for act in ("hydraulic", "quantised", "electric_motor"):
         bs = BrakeSystem(BrakeParams(actuator=act), n_wheels=4, dt_s=DT)
         for _ in range(2000):
-            bs.step(dt_s=DT, pedal=0.8, commands=[TorqueDemand(700.0), PressureDemand(40 * BAR), None, ValveMode.HOLD],
-                    wheel_speed_rad_s=[50.0] * 4)
+            bs.step(
+                dt_s=DT,
+                pedal=0.8,
+                commands=[TorqueDemand(700.0), PressureDemand(40 * BAR), None, ValveMode.HOLD],
+                wheel_speed_rad_s=[50.0] * 4,
+            )
             assert all(t >= 0.0 for t in bs.torque_nm)
         g = bs.torque_gain_nm_per_pa
-        pr = proportioned_pressure_pa(bs.params.pedal, master_pressure_pa=0.8 * bs.params.pedal.max_pressure_pa)
+        pr = proportioned_pressure_pa(
+            bs.params.pedal, master_pressure_pa=0.8 * bs.params.pedal.max_pressure_pa
+        )
         if act == "quantised":
             assert bs.torque_nm[0] == 750.0
             assert bs.torque_nm[1] == 250.0 * round(g[1] * 40 * BAR / 250.0)
@@ -478,7 +513,12 @@ def test_deterministic_and_reset():
     def run(bs):
         out = []
         for k in range(600):
-            cmds = [ValveMode((k // 50) % 3 - 1), PressureDemand(30 * BAR), None, TorqueDemand(200.0 + k)]
+            cmds = [
+                ValveMode((k // 50) % 3 - 1),
+                PressureDemand(30 * BAR),
+                None,
+                TorqueDemand(200.0 + k),
+            ]
             bs.step(dt_s=DT, pedal=min(1.0, k / 300), commands=cmds)
             out.append(tuple(bs.pressure_pa) + tuple(bs.torque_nm))
         return out
@@ -529,8 +569,16 @@ def test_step_is_cheap():
         (lambda: PedalParams(max_pressure_pa=-1.0), "max_pressure_pa"),
         (lambda: PedalParams(knee_slope=1.5), "knee_slope"),
         (lambda: PedalParams(knee_pressure_pa=200 * BAR), "knee_pressure_pa"),
-        (lambda: AxleBrakeParams(piston_area_m2=0.0, pad_mu=0.4, effective_radius_m=0.1), "piston_area_m2"),
-        (lambda: AxleBrakeParams(piston_area_m2=1e-3, pad_mu=float("nan"), effective_radius_m=0.1), "pad_mu"),
+        (
+            lambda: AxleBrakeParams(piston_area_m2=0.0, pad_mu=0.4, effective_radius_m=0.1),
+            "piston_area_m2",
+        ),
+        (
+            lambda: AxleBrakeParams(
+                piston_area_m2=1e-3, pad_mu=float("nan"), effective_radius_m=0.1
+            ),
+            "pad_mu",
+        ),
         (lambda: ModulatorParams(increase_exponent=1.0), "increase_exponent"),
         (lambda: ModulatorParams(check_valve=1), "check_valve"),  # type: ignore[arg-type]
         (lambda: QuantiserParams(levels=1), "levels"),
@@ -553,7 +601,10 @@ def test_bad_params_name_the_field(factory, field):
 
 
 def test_bad_param_message_gives_allowed_range():
-    with pytest.raises(ParameterError, match=r"BrakeParams\.dead_time_s: must be a number in \[0, 0\.1\] s, got 0\.2"):
+    with pytest.raises(
+        ParameterError,
+        match=r"BrakeParams\.dead_time_s: must be a number in \[0, 0\.1\] s, got 0\.2",
+    ):
         BrakeParams(dead_time_s=0.2)
 
 
@@ -561,7 +612,12 @@ def test_make_brakes_builds_params_with_edge_units():
     spec = {
         "actuator": "hydraulic",
         "dead_time_ms": 20,
-        "pedal": {"max_pressure_bar": 120, "apply_rate_bar_per_s": 400, "knee_pressure_bar": 25, "knee_slope": 0.4},
+        "pedal": {
+            "max_pressure_bar": 120,
+            "apply_rate_bar_per_s": 400,
+            "knee_pressure_bar": 25,
+            "knee_slope": 0.4,
+        },
         "front": {"effective_radius_m": 0.13},
         "rear": {"piston_area_cm2": 10.0},
         "modulator": {"demand_band_bar": 1.0, "reservoir_pressure_pa": 0.0},
@@ -576,7 +632,11 @@ def test_make_brakes_builds_params_with_edge_units():
     assert p.front.pad_mu == default_front_axle().pad_mu
     assert p.rear.piston_area_m2 == pytest.approx(10e-4)
     assert p.modulator.demand_band_pa == pytest.approx(1 * BAR)
-    assert p.regen is not None and p.regen.axles == "all" and p.regen.dead_time_s == pytest.approx(0.02)
+    assert (
+        p.regen is not None
+        and p.regen.axles == "all"
+        and p.regen.dead_time_s == pytest.approx(0.02)
+    )
     assert make_brakes({}) == BrakeParams()
     assert make_brakes({"regen": False}).regen is None
     bs = BrakeSystem(p, n_wheels=4, dt_s=DT)
@@ -587,15 +647,33 @@ def test_make_brakes_builds_params_with_edge_units():
     "spec,pattern",
     [
         ({"colour": "red"}, r"x\.toml: brakes\.colour: unknown key; allowed keys: .*actuator"),
-        ({"pedal": {"max_presure_bar": 100}}, r"brakes\.pedal\.max_presure_bar: unknown key; allowed keys: .*max_pressure_bar"),
-        ({"pedal": {"max_pressure_bar": 1000}}, r"brakes\.pedal\.max_pressure_bar \(as max_pressure_pa\): must be a number in \[1e\+06, 3e\+07\] Pa"),
+        (
+            {"pedal": {"max_presure_bar": 100}},
+            r"brakes\.pedal\.max_presure_bar: unknown key; allowed keys: .*max_pressure_bar",
+        ),
+        (
+            {"pedal": {"max_pressure_bar": 1000}},
+            r"brakes\.pedal\.max_pressure_bar \(as max_pressure_pa\): must be a number in \[1e\+06, 3e\+07\] Pa",
+        ),
         ({"actuator": "pneumatic"}, r"brakes\.actuator: .*hydraulic, quantised, electric_motor"),
-        ({"dead_time_ms": 500}, r"brakes\.dead_time_ms \(as dead_time_s\): must be a number in \[0, 0\.1\] s"),
+        (
+            {"dead_time_ms": 500},
+            r"brakes\.dead_time_ms \(as dead_time_s\): must be a number in \[0, 0\.1\] s",
+        ),
         ({"front": {"pad_mu": "high"}}, r"brakes\.front\.pad_mu: .*got 'high'"),
-        ({"pedal": {"max_pressure_bar": 100, "max_pressure_pa": 1e7}}, r"brakes\.pedal\.max_pressure_pa: .*twice"),
+        (
+            {"pedal": {"max_pressure_bar": 100, "max_pressure_pa": 1e7}},
+            r"brakes\.pedal\.max_pressure_pa: .*twice",
+        ),
         ({"pedal": 3}, r"brakes\.pedal: must be a table"),
-        ({"quantiser": {"levels": 7.5}}, r"^x\.toml: brakes\.quantiser\.levels: must be an integer in \[2, 1024\], got 7\.5$"),
-        ({"actuator": "electric_motor", "regen": {}}, r"brakes\.regen: .*only allowed with actuator 'hydraulic'"),
+        (
+            {"quantiser": {"levels": 7.5}},
+            r"^x\.toml: brakes\.quantiser\.levels: must be an integer in \[2, 1024\], got 7\.5$",
+        ),
+        (
+            {"actuator": "electric_motor", "regen": {}},
+            r"brakes\.regen: .*only allowed with actuator 'hydraulic'",
+        ),
     ],
 )
 def test_make_brakes_rejects_bad_spec(spec, pattern):

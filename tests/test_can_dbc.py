@@ -3,9 +3,8 @@ identifiers are 11-bit, and the receiver's check (length, checksum) never raises
 
 from __future__ import annotations
 
-import zlib
-
 import math
+import zlib
 
 import numpy as np
 import pytest
@@ -15,10 +14,18 @@ from abs_mj.can_bridge.dbc import Codec, crc8_j1850, load_db
 from abs_mj.can_testing import no_bus_left_open  # noqa: F401  (autouse fixture)
 
 EXPECTED = {
-    "WHEEL_SPEEDS_FRONT": 0x0B0, "WHEEL_SPEEDS_REAR": 0x0B1, "VEHICLE_DYNAMICS": 0x0C0,
-    "BRAKE_CMD_FL": 0x110, "BRAKE_CMD_FR": 0x111, "BRAKE_CMD_RL": 0x112, "BRAKE_CMD_RR": 0x113,
-    "BRAKE_PRESSURE_FL": 0x120, "BRAKE_PRESSURE_FR": 0x121, "BRAKE_PRESSURE_RL": 0x122,
-    "BRAKE_PRESSURE_RR": 0x123, "ABS_STATUS": 0x1F0,
+    "WHEEL_SPEEDS_FRONT": 0x0B0,
+    "WHEEL_SPEEDS_REAR": 0x0B1,
+    "VEHICLE_DYNAMICS": 0x0C0,
+    "BRAKE_CMD_FL": 0x110,
+    "BRAKE_CMD_FR": 0x111,
+    "BRAKE_CMD_RL": 0x112,
+    "BRAKE_CMD_RR": 0x113,
+    "BRAKE_PRESSURE_FL": 0x120,
+    "BRAKE_PRESSURE_FR": 0x121,
+    "BRAKE_PRESSURE_RL": 0x122,
+    "BRAKE_PRESSURE_RR": 0x123,
+    "ABS_STATUS": 0x1F0,
 }
 
 
@@ -35,7 +42,9 @@ def test_every_frame_is_described_with_11_bit_ids():
         sig = ws.get_signal_by_name(s)
         assert (sig.length, sig.scale, sig.unit) == (16, 0.01, "km/h")
     status = db.get_message_by_name("ABS_STATUS")
-    assert {"WARNING_LAMP", "FAULT_CODE", "ACTIVE_FL", "ACTIVE_RR"} <= {s.name for s in status.signals}
+    assert {"WARNING_LAMP", "FAULT_CODE", "ACTIVE_FL", "ACTIVE_RR"} <= {
+        s.name for s in status.signals
+    }
 
 
 def test_crc8_j1850_check_value():
@@ -72,7 +81,10 @@ def test_round_trip_over_range(name):
         assert chk.ok, chk
         assert chk.counter == counter
         for s in payload:
-            assert math.isclose(chk.signals[s.name], values[s.name], abs_tol=s.scale / 2 + 1e-9), (s.name, values)
+            assert math.isclose(chk.signals[s.name], values[s.name], abs_tol=s.scale / 2 + 1e-9), (
+                s.name,
+                values,
+            )
         # the decoder of cantools itself agrees (no hand packing anywhere)
         dec = db.decode_message(EXPECTED[name], data, decode_choices=False)
         assert dec["CHECKSUM"] == codec.checksum(name, data)
@@ -82,8 +94,12 @@ def test_quantisation_is_the_dbcs():
     codec = Codec()
     data = codec.encode("WHEEL_SPEEDS_FRONT", {"WS_FL": 100.004, "WS_FR": 55.556}, counter=0)
     chk = codec.check(0x0B0, data)
-    assert chk.signals["WS_FL"] == pytest.approx(100.00) and chk.signals["WS_FR"] == pytest.approx(55.56)
-    assert codec.is_sna("WHEEL_SPEEDS_FRONT", "WS_FR", codec.sna_value("WHEEL_SPEEDS_FRONT", "WS_FR"))
+    assert chk.signals["WS_FL"] == pytest.approx(100.00) and chk.signals["WS_FR"] == pytest.approx(
+        55.56
+    )
+    assert codec.is_sna(
+        "WHEEL_SPEEDS_FRONT", "WS_FR", codec.sna_value("WHEEL_SPEEDS_FRONT", "WS_FR")
+    )
 
 
 def test_check_rejects_without_raising():
@@ -99,7 +115,9 @@ def test_check_rejects_without_raising():
     assert codec.check(0x0B0, good).reason == "checksum"  # the identifier is in the CRC (data ID)
     assert codec.check(0x7FF, good).reason == "unknown_id"
     assert codec.check(0x0B1, good, is_extended_id=True).reason == "extended_id"
-    wrong = codec.encode("WHEEL_SPEEDS_REAR", {"WS_RL": 50.0, "WS_RR": 51.0}, counter=3, checksum_offset=7)
+    wrong = codec.encode(
+        "WHEEL_SPEEDS_REAR", {"WS_RL": 50.0, "WS_RR": 51.0}, counter=3, checksum_offset=7
+    )
     assert codec.check(0x0B1, wrong).reason == "checksum"
 
 
@@ -123,7 +141,9 @@ def _random_values(msg, rng, *, edges: bool) -> dict:
             continue
         lo, hi = float(sig.minimum), float(sig.maximum)
         if edges:
-            out[sig.name] = float(rng.choice([lo, hi, 0.0 if lo <= 0.0 <= hi else lo, (lo + hi) / 2]))
+            out[sig.name] = float(
+                rng.choice([lo, hi, 0.0 if lo <= 0.0 <= hi else lo, (lo + hi) / 2])
+            )
         else:
             # arbitrary reals, not only grid points, so the rounding of every scaled signal is exercised
             out[sig.name] = float(rng.uniform(lo, hi))
@@ -156,8 +176,12 @@ def test_compiled_layout_refuses_what_cantools_refuses():
     codec = Codec()
     name = "VEHICLE_DYNAMICS"
     good = {"ACCEL_X": -5.0, "ACCEL_Y": 0.5, "YAW_RATE": 1.0}
-    for bad in ({**good, "ACCEL_X": 40.0}, {**good, "YAW_RATE": float("nan")}, {"ACCEL_X": 1.0},
-                {**good, "EXTRA": 1.0}):
+    for bad in (
+        {**good, "ACCEL_X": 40.0},
+        {**good, "YAW_RATE": float("nan")},
+        {"ACCEL_X": 1.0},
+        {**good, "EXTRA": 1.0},
+    ):
         with pytest.raises((cantools.database.EncodeError, ValueError)) as ref:
             _cantools_frame(codec, name, bad, 0)
         with pytest.raises((cantools.database.EncodeError, ValueError)) as ours:

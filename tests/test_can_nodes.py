@@ -19,22 +19,27 @@ from abs_mj.can_bridge.dbc import Codec, FaultCode
 from abs_mj.can_bridge.nodes import ControllerNode, HydraulicUnitNode, Port, is_release
 from abs_mj.can_testing import Bench, assert_never_released_for_missing_data, no_bus_left_open  # noqa: F401
 
-DT = 0.0005          # bench clock step [s]
-WS_PERIOD = 0.01     # wheel-speed frames
+DT = 0.0005  # bench clock step [s]
+WS_PERIOD = 0.01  # wheel-speed frames
 CTRL_PERIOD = 0.005  # rule_based period
-V0 = 25.0            # [m/s]
-DECEL = 8.0          # [m/s^2]
+V0 = 25.0  # [m/s]
+DECEL = 8.0  # [m/s^2]
 
 
 def _kmh(v_mps: float) -> float:
     return max(0.0, v_mps) * 3.6
 
 
-def drive(bench: Bench, node: ControllerNode, *, t_end: float,
-          wheel_speed: Callable[[str, float], float] | None = None,
-          ws_kwargs: Callable[[float], dict | None] | None = None,
-          silent: Callable[[float], bool] | None = None,
-          extra: Callable[[float], None] | None = None) -> list[tuple[float, bool, bool, object]]:
+def drive(
+    bench: Bench,
+    node: ControllerNode,
+    *,
+    t_end: float,
+    wheel_speed: Callable[[str, float], float] | None = None,
+    ws_kwargs: Callable[[float], dict | None] | None = None,
+    silent: Callable[[float], bool] | None = None,
+    extra: Callable[[float], None] | None = None,
+) -> list[tuple[float, bool, bool, object]]:
     """Play a braking car to ``node``: wheel speeds / dynamics / pressure every 10 ms, the node
     polled every step and controlled every 5 ms. ``ws_kwargs(t)`` -> kwargs of the wheel-speed
     frames (None: do not send them); ``silent(t)``: send nothing at all."""
@@ -62,8 +67,12 @@ def drive(bench: Bench, node: ControllerNode, *, t_end: float,
 
 
 def new_node(bench: Bench, wheel: str = "fl", **settings) -> ControllerNode:
-    return ControllerNode(bench.node_bus(), controllers.make("rule_based"), wheel=wheel,
-                          settings=ControllerNodeSettings(**settings))
+    return ControllerNode(
+        bench.node_bus(),
+        controllers.make("rule_based"),
+        wheel=wheel,
+        settings=ControllerNodeSettings(**settings),
+    )
 
 
 # ------------------------------------------------------------------------------------------------
@@ -75,8 +84,15 @@ def _reachable_types(root: object) -> set[type]:
     seen: set[int] = set()
     out: set[type] = set()
     stack = [root]
-    skip = (type, types.ModuleType, types.FunctionType, types.BuiltinFunctionType, types.MethodType,
-            types.CodeType, types.FrameType)
+    skip = (
+        type,
+        types.ModuleType,
+        types.FunctionType,
+        types.BuiltinFunctionType,
+        types.MethodType,
+        types.CodeType,
+        types.FrameType,
+    )
     while stack:
         obj = stack.pop()
         if id(obj) in seen or isinstance(obj, skip):
@@ -114,8 +130,10 @@ def test_controller_node_gets_nothing_but_frames():
         assert node.last_measurement.true_optimal_slip is None
     kinds = _reachable_types(node)
     modules = {t.__module__ for t in kinds}
-    assert not any(m in ("abs_mj.sim", "abs_mj.plant", "abs_mj.control") or m.startswith("mujoco")
-                   for m in modules), modules
+    assert not any(
+        m in ("abs_mj.sim", "abs_mj.plant", "abs_mj.control") or m.startswith("mujoco")
+        for m in modules
+    ), modules
     assert "Snapshot" not in {t.__name__ for t in kinds}
 
 
@@ -128,12 +146,15 @@ def _fallback_time(node: ControllerNode) -> float | None:
     return ev[0]["t_s"] if ev else None
 
 
-@pytest.mark.parametrize("kind, code, counter", [
-    ("frames_stop", FaultCode.WHEEL_SPEED_TIMEOUT, None),
-    ("checksum", FaultCode.WHEEL_SPEED_CHECKSUM, "checksum"),
-    ("counter_repeat", FaultCode.WHEEL_SPEED_COUNTER, "counter_repeat"),
-    ("wrong_length", FaultCode.WHEEL_SPEED_LENGTH, "wrong_length"),
-])
+@pytest.mark.parametrize(
+    "kind, code, counter",
+    [
+        ("frames_stop", FaultCode.WHEEL_SPEED_TIMEOUT, None),
+        ("checksum", FaultCode.WHEEL_SPEED_CHECKSUM, "checksum"),
+        ("counter_repeat", FaultCode.WHEEL_SPEED_COUNTER, "counter_repeat"),
+        ("wrong_length", FaultCode.WHEEL_SPEED_LENGTH, "wrong_length"),
+    ],
+)
 def test_lasting_wheel_speed_fault_falls_back(kind, code, counter):
     """From 0.3 s every wheel-speed frame is missing or bad: the node holds, then after
     wheel_speed_timeout_s falls back to conventional braking with the right fault code."""
@@ -142,8 +163,12 @@ def test_lasting_wheel_speed_fault_falls_back(kind, code, counter):
     def ws(t: float):
         if t < t_fault:
             return {}
-        return {"frames_stop": None, "checksum": {"checksum_offset": 1},
-                "counter_repeat": {"repeat_counter": True}, "wrong_length": {"length": 5}}[kind]
+        return {
+            "frames_stop": None,
+            "checksum": {"checksum_offset": 1},
+            "counter_repeat": {"repeat_counter": True},
+            "wrong_length": {"length": 5},
+        }[kind]
 
     with Bench() as bench:
         node = new_node(bench)
@@ -160,7 +185,11 @@ def test_lasting_wheel_speed_fault_falls_back(kind, code, counter):
         assert all(d[3] is None or d[3] == ValveCommand(ValveMode.HOLD) for d in stale)
         assert_never_released_for_missing_data(decisions)
         # the command frames say so
-        cmds = [Codec().check(m.arbitration_id, bytes(m.data)) for m in bench.read() if m.arbitration_id == 0x110]
+        cmds = [
+            Codec().check(m.arbitration_id, bytes(m.data))
+            for m in bench.read()
+            if m.arbitration_id == 0x110
+        ]
         assert cmds[-1].signals["FALLBACK"] == 1 and cmds[-1].signals["CMD_KIND"] == dbc.KIND_DRIVER
         assert cmds[-1].signals["FAULT_CODE"] == code
 
@@ -176,6 +205,7 @@ def test_bus_silence_is_told_apart():
 def test_dead_sensor_sna():
     """The sensor reports SNA for fl from 0.3 s: fl falls back (WHEEL_SPEED_SNA); the node of fr
     drops fl from its reference speed at once and keeps controlling."""
+
     def speed(w, t):
         return V0 - DECEL * t
 
@@ -226,7 +256,12 @@ def test_stuck_sensor_is_detected():
 def test_a_locked_wheel_is_not_taken_for_a_stuck_sensor():
     with Bench() as bench:
         fl = new_node(bench, "fl", stuck_samples=4)
-        drive(bench, fl, t_end=0.6, wheel_speed=lambda w, t: 0.0 if (w == "fl" and t > 0.2) else V0 - DECEL * t)
+        drive(
+            bench,
+            fl,
+            t_end=0.6,
+            wheel_speed=lambda w, t: 0.0 if (w == "fl" and t > 0.2) else V0 - DECEL * t,
+        )
         assert fl.fault_code != FaultCode.WHEEL_SPEED_STUCK and not fl.view.wheel["fl"].stuck
 
 
@@ -240,9 +275,9 @@ def test_transient_faults_are_counted_not_fatal():
         if t < 0.05:
             return {}
         if r < 0.1:
-            return {"drop": True}            # lost
+            return {"drop": True}  # lost
         if r < 0.15:
-            return {"checksum_offset": 3}    # bad checksum
+            return {"checksum_offset": 3}  # bad checksum
         if r < 0.2:
             return {"repeat_counter": True}  # repeated counter
         return {}
@@ -264,22 +299,38 @@ def test_transient_faults_are_counted_not_fatal():
         assert c["unknown_id"] == unknown[0] and c["extended_id"] == unknown[0]
         assert node.counters["stale_instants"] > 0
         assert_never_released_for_missing_data(decisions)
-        accounted = sum(c[k] for k in ("accepted", "ignored", "unknown_id", "extended_id", "wrong_length",
-                                      "decode_error", "checksum", "counter_repeat", "counter_jump",
-                                      "invalid_value", "remote_or_error"))
+        accounted = sum(
+            c[k]
+            for k in (
+                "accepted",
+                "ignored",
+                "unknown_id",
+                "extended_id",
+                "wrong_length",
+                "decode_error",
+                "checksum",
+                "counter_repeat",
+                "counter_jump",
+                "invalid_value",
+                "remote_or_error",
+            )
+        )
         assert accounted == c["rx_frames"] and c["handler_error"] == 0
 
 
 def test_stale_data_turns_a_dump_into_a_hold():
     """The wheel is dumping (DECREASE) when its wheel-speed frames stop: the very next instants
     without fresh data hold the pressure instead; then conventional braking."""
+
     def speed(w, t):
         v = V0 - DECEL * t
         return 0.6 * v if (w == "fl" and t > 0.25) else v
 
     with Bench() as bench:
         node = new_node(bench)
-        decisions = drive(bench, node, t_end=0.6, wheel_speed=speed, ws_kwargs=lambda t: None if t >= 0.3 else {})
+        decisions = drive(
+            bench, node, t_end=0.6, wheel_speed=speed, ws_kwargs=lambda t: None if t >= 0.3 else {}
+        )
         before = [d for d in decisions if d[0] < 0.3]
         assert is_release(before[-1][3]), "the controller was dumping when the data stopped"
         after = [d for d in decisions if d[0] >= 0.3]
@@ -297,16 +348,45 @@ def _hu(bench: Bench, scope: str = "all", coordinator=None) -> HydraulicUnitNode
     codec = Codec()
     bus = bench.node_bus()
     port = Port(codec, bus=bus, name="hu")
-    return HydraulicUnitNode(bus=bus, wheels=dbc.WHEEL_KEYS, port=port, settings=HydraulicUnitSettings(),
-                             view_settings=ControllerNodeSettings(), command_stale_s=[0.0075] * 4,
-                             coordinator=coordinator, fallback_scope=scope, nominal_radius_m=0.316)
+    return HydraulicUnitNode(
+        bus=bus,
+        wheels=dbc.WHEEL_KEYS,
+        port=port,
+        settings=HydraulicUnitSettings(),
+        view_settings=ControllerNodeSettings(),
+        command_stale_s=[0.0075] * 4,
+        coordinator=coordinator,
+        fallback_scope=scope,
+        nominal_radius_m=0.316,
+    )
 
 
-def _cmd(bench: Bench, wheel: str, t: float, *, kind: int, mode: int = 0, bar: float = 0.0, fallback: int = 0,
-         code: int = 0) -> None:
-    bench.send(dbc.command_message(wheel), {"CMD_KIND": kind, "VALVE_MODE": mode, "ACTIVE": int(kind != 0),
-                                            "FALLBACK": fallback, "FRESH": 1, "PRESSURE_DEMAND": bar,
-                                            "TORQUE_DEMAND": 0.0, "FAULT_CODE": code, "SRC_COUNTER": 0}, t)
+def _cmd(
+    bench: Bench,
+    wheel: str,
+    t: float,
+    *,
+    kind: int,
+    mode: int = 0,
+    bar: float = 0.0,
+    fallback: int = 0,
+    code: int = 0,
+) -> None:
+    bench.send(
+        dbc.command_message(wheel),
+        {
+            "CMD_KIND": kind,
+            "VALVE_MODE": mode,
+            "ACTIVE": int(kind != 0),
+            "FALLBACK": fallback,
+            "FRESH": 1,
+            "PRESSURE_DEMAND": bar,
+            "TORQUE_DEMAND": 0.0,
+            "FAULT_CODE": code,
+            "SRC_COUNTER": 0,
+        },
+        t,
+    )
 
 
 @pytest.mark.parametrize("scope", ["all", "wheel"])
@@ -360,7 +440,14 @@ def test_hydraulic_unit_forces_none_after_coordinator():
             t = k * DT
             for w in dbc.WHEEL_KEYS:
                 if w == "rl":
-                    _cmd(bench, w, t, kind=dbc.KIND_DRIVER, fallback=1, code=FaultCode.WHEEL_SPEED_STUCK)
+                    _cmd(
+                        bench,
+                        w,
+                        t,
+                        kind=dbc.KIND_DRIVER,
+                        fallback=1,
+                        code=FaultCode.WHEEL_SPEED_STUCK,
+                    )
                 else:
                     _cmd(bench, w, t, kind=dbc.KIND_VALVE, mode=dbc.VALVE_HOLD)
             hu.poll(t)
@@ -413,22 +500,47 @@ def test_fuzz_controller_node():
 
     with Bench() as bench:
         node = new_node(bench)
-        decisions = drive(bench, node, t_end=1.2, ws_kwargs=lambda t: None if t >= 0.9 else {}, extra=extra)
+        decisions = drive(
+            bench, node, t_end=1.2, ws_kwargs=lambda t: None if t >= 0.9 else {}, extra=extra
+        )
         c = node.view.counters
         assert c["handler_error"] == 0
-        accounted = sum(c[k] for k in ("accepted", "ignored", "unknown_id", "extended_id", "wrong_length",
-                                      "decode_error", "checksum", "counter_repeat", "counter_jump",
-                                      "invalid_value", "remote_or_error"))
+        accounted = sum(
+            c[k]
+            for k in (
+                "accepted",
+                "ignored",
+                "unknown_id",
+                "extended_id",
+                "wrong_length",
+                "decode_error",
+                "checksum",
+                "counter_repeat",
+                "counter_jump",
+                "invalid_value",
+                "remote_or_error",
+            )
+        )
         assert accounted == c["rx_frames"] >= 6000
         ticks = [k * DT for k in range(0, round(1.2 / DT) + 1, round(WS_PERIOD / DT))]
-        genuine = 2 * sum(1 for t in ticks if t < 0.9) + 2 * len(ticks)  # wheel speeds; dynamics, pressure
+        genuine = 2 * sum(1 for t in ticks if t < 0.9) + 2 * len(
+            ticks
+        )  # wheel speeds; dynamics, pressure
         assert c["accepted"] == genuine  # every genuine frame, no forged one
         assert c["unknown_id"] > 1000 and c["wrong_length"] > 500 and c["checksum"] > 50
         assert_never_released_for_missing_data(decisions)
         assert not any(is_release(d[3]) for d in decisions)
-        assert node.fallback and node.fault_code in (FaultCode.WHEEL_SPEED_CHECKSUM, FaultCode.WHEEL_SPEED_LENGTH,
-                                                     FaultCode.WHEEL_SPEED_COUNTER, FaultCode.WHEEL_SPEED_TIMEOUT)
-        assert 0.9 < _fallback_time(node) <= 0.89 + node.settings.wheel_speed_timeout_s + CTRL_PERIOD + 1e-9
+        assert node.fallback and node.fault_code in (
+            FaultCode.WHEEL_SPEED_CHECKSUM,
+            FaultCode.WHEEL_SPEED_LENGTH,
+            FaultCode.WHEEL_SPEED_COUNTER,
+            FaultCode.WHEEL_SPEED_TIMEOUT,
+        )
+        assert (
+            0.9
+            < _fallback_time(node)
+            <= 0.89 + node.settings.wheel_speed_timeout_s + CTRL_PERIOD + 1e-9
+        )
 
 
 def test_fuzz_hydraulic_unit():
@@ -443,7 +555,13 @@ def test_fuzz_hydraulic_unit():
             t = k * DT
             if k % 10 == 0 and t < 0.6:
                 for w in dbc.WHEEL_KEYS:
-                    _cmd(bench, w, t, kind=dbc.KIND_VALVE, mode=dbc.VALVE_INCREASE if k % 20 else dbc.VALVE_HOLD)
+                    _cmd(
+                        bench,
+                        w,
+                        t,
+                        kind=dbc.KIND_VALVE,
+                        mode=dbc.VALVE_INCREASE if k % 20 else dbc.VALVE_HOLD,
+                    )
             for _ in range(2):
                 f = next(it, None)
                 if f is not None:
@@ -464,8 +582,15 @@ def test_frame_deep_copy_is_the_messages_deep_copy():
 
     from abs_mj.can_bridge.bus import Frame
 
-    kw = dict(timestamp=1.25, arbitration_id=0x110, is_extended_id=False, dlc=8, channel="abs-mj-x",
-              data=bytearray(range(8)), is_rx=True)
+    kw = dict(
+        timestamp=1.25,
+        arbitration_id=0x110,
+        is_extended_id=False,
+        dlc=8,
+        channel="abs-mj-x",
+        data=bytearray(range(8)),
+        is_rx=True,
+    )
     f, m = Frame(**kw), can.Message(**kw)
     cf, cm = copy.deepcopy(f), copy.deepcopy(m)
     assert type(cf) is Frame and isinstance(cf, can.Message)

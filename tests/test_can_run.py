@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from abs_mj import scenarios
-from abs_mj.control import DirectControl, Snapshot
-from abs_mj.sim import Simulation
 from abs_mj.can_bridge import FaultCode, dbc, open_buses, open_virtual_channels
 from abs_mj.can_testing import assert_path_safe, build_path, no_bus_left_open, run_can  # noqa: F401
+from abs_mj.control import DirectControl, Snapshot
+from abs_mj.sim import Simulation
 
 SPLIT = "split_mu_100_can"
 
@@ -48,18 +48,32 @@ def test_split_mu_stop_over_can_against_direct():
     rep = m["can"]
     json.dumps(rep)  # the report is plain JSON
 
-    direct = Simulation(sc).run()  # same scenario, DirectControl (the [can] section is not wired in yet)
+    direct = Simulation(
+        sc
+    ).run()  # same scenario, DirectControl (the [can] section is not wired in yet)
     assert direct.error is None
     sim = Simulation(sc)
     from abs_mj.controllers.estimator import ReferenceSpeedEstimator
-    sim.control = DirectControl(controllers=sim.controllers, coordinator=sim.coordinator,
-                                steps_per_sample=sim._ctrl_steps, reference=ReferenceSpeedEstimator())
+
+    sim.control = DirectControl(
+        controllers=sim.controllers,
+        coordinator=sim.coordinator,
+        steps_per_sample=sim._ctrl_steps,
+        reference=ReferenceSpeedEstimator(),
+    )
     direct_est = sim.run()
 
-    matched, _ = run_can(sc, {"enabled": True, "sensor": {"wheel_speed_period_s": 0.005, "accel_period_s": 0.005,
-                                                           "latency_s": 0.0},
-                              "hydraulic_unit": {"pressure_period_s": 0.005}})
-    d_can, d_dir, d_est, d_match = (r.metrics["stopping_distance_m"] for r in (result, direct, direct_est, matched))
+    matched, _ = run_can(
+        sc,
+        {
+            "enabled": True,
+            "sensor": {"wheel_speed_period_s": 0.005, "accel_period_s": 0.005, "latency_s": 0.0},
+            "hydraulic_unit": {"pressure_period_s": 0.005},
+        },
+    )
+    d_can, d_dir, d_est, d_match = (
+        r.metrics["stopping_distance_m"] for r in (result, direct, direct_est, matched)
+    )
     assert m["stopped"] and direct.metrics["stopped"]
     assert abs(d_can - d_dir) / d_dir < 0.12, (d_can, d_dir)
     assert abs(d_match - d_est) / d_est < 0.02, (d_match, d_est)
@@ -69,7 +83,11 @@ def test_split_mu_stop_over_can_against_direct():
     # frame counts: every sample period of the braking phase, nothing lost
     t_brake = rep["duration_s"]
     n_ws = rep["frames"]["WHEEL_SPEEDS_FRONT"]["count"]
-    assert n_ws == rep["frames"]["WHEEL_SPEEDS_REAR"]["count"] == rep["frames"]["VEHICLE_DYNAMICS"]["count"]
+    assert (
+        n_ws
+        == rep["frames"]["WHEEL_SPEEDS_REAR"]["count"]
+        == rep["frames"]["VEHICLE_DYNAMICS"]["count"]
+    )
     assert abs(n_ws - t_brake / 0.01) <= 2
     for w in dbc.WHEEL_KEYS:
         assert abs(rep["frames"][f"BRAKE_CMD_{w.upper()}"]["count"] - t_brake / 0.005) <= 2
@@ -84,22 +102,28 @@ def test_split_mu_stop_over_can_against_direct():
     for w in dbc.WHEEL_KEYS:
         lat = rep["latency"][w]
         assert lat["n"] > 0.9 * t_brake / 0.005
-        assert lat["min_s"] == pytest.approx(0.005, abs=1e-6) and lat["max_s"] == pytest.approx(0.010, abs=1e-6)
+        assert lat["min_s"] == pytest.approx(0.005, abs=1e-6) and lat["max_s"] == pytest.approx(
+            0.010, abs=1e-6
+        )
         assert lat["mean_s"] == pytest.approx(0.0075, abs=5e-4)
     assert rep["fallbacks"] == [] and not rep["warning_lamp"]
     for node, counters in rep["faults_detected"].items():
         rx = counters["rx"]
-        assert rx["checksum"] == rx["wrong_length"] == rx["counter_repeat"] == rx["frames_lost"] == 0, node
+        assert (
+            rx["checksum"] == rx["wrong_length"] == rx["counter_repeat"] == rx["frames_lost"] == 0
+        ), node
         assert rx["handler_error"] == 0
     assert any(c is not None for a in path.hu.audit for c in a[3])  # the ABS did intervene
     assert_path_safe(path)
     # captured: pytest shows these figures when the test fails
-    print(f"\n[can split-mu] stopping distance CAN {d_can:.2f} m, direct {d_dir:.2f} m "
-          f"({100 * (d_can - d_dir) / d_dir:+.1f} %), direct+estimator {d_est:.2f} m, CAN matched to "
-          f"direct {d_match:.2f} m ({100 * (d_match - d_est) / d_est:+.1f} %); "
-          f"{rep['frames_total']} frames in {t_brake:.3f} s = {rep['bus_load_frames_per_s']:.0f} frames/s, "
-          f"{rep['bus_load_percent']:.1f} % of 500 kbit/s; latency fl mean {1e3 * rep['latency']['fl']['mean_s']:.2f} ms "
-          f"(min {1e3 * rep['latency']['fl']['min_s']:.1f}, max {1e3 * rep['latency']['fl']['max_s']:.1f})")
+    print(
+        f"\n[can split-mu] stopping distance CAN {d_can:.2f} m, direct {d_dir:.2f} m "
+        f"({100 * (d_can - d_dir) / d_dir:+.1f} %), direct+estimator {d_est:.2f} m, CAN matched to "
+        f"direct {d_match:.2f} m ({100 * (d_match - d_est) / d_est:+.1f} %); "
+        f"{rep['frames_total']} frames in {t_brake:.3f} s = {rep['bus_load_frames_per_s']:.0f} frames/s, "
+        f"{rep['bus_load_percent']:.1f} % of 500 kbit/s; latency fl mean {1e3 * rep['latency']['fl']['mean_s']:.2f} ms "
+        f"(min {1e3 * rep['latency']['fl']['min_s']:.1f}, max {1e3 * rep['latency']['fl']['max_s']:.1f})"
+    )
 
 
 # ------------------------------------------------------------------------------------------------
@@ -122,7 +146,9 @@ def test_two_runs_give_identical_frame_sequences():
     assert a == b
     assert pa.channel != pb.channel  # a fresh virtual channel per run
     strip = lambda r: {k: v for k, v in r.items() if k != "channel"}  # noqa: E731
-    assert json.dumps(strip(ra.metrics["can"]), sort_keys=True) == json.dumps(strip(rb.metrics["can"]), sort_keys=True)
+    assert json.dumps(strip(ra.metrics["can"]), sort_keys=True) == json.dumps(
+        strip(rb.metrics["can"]), sort_keys=True
+    )
     np.testing.assert_array_equal(ra.signals["x_m"], rb.signals["x_m"])
     c, fc = _frames_recorder()
     run_can(sc, spec, frame_listeners=[fc], seed=123)
@@ -134,17 +160,30 @@ def test_parallel_runs_do_not_cross_talk():
     frames (the lockstep delivery check would fail on a single foreign frame)."""
     sc = scenarios.load(SPLIT)
     p1, p2 = build_path(sc), build_path(sc)
-    snap = Snapshot(t_s=0.0, wheels=dbc.WHEEL_KEYS, wheel_speed_radps=(80.0,) * 4, nominal_radius_m=0.316,
-                    accel_x_mps2=-5.0, accel_y_mps2=0.0, yaw_rate_radps=0.0, vehicle_speed_mps=25.3,
-                    master_pressure_pa=50e5, wheel_pressure_pa=(40e5,) * 4, optimal_slip=(None,) * 4)
+    snap = Snapshot(
+        t_s=0.0,
+        wheels=dbc.WHEEL_KEYS,
+        wheel_speed_radps=(80.0,) * 4,
+        nominal_radius_m=0.316,
+        accel_x_mps2=-5.0,
+        accel_y_mps2=0.0,
+        yaw_rate_radps=0.0,
+        vehicle_speed_mps=25.3,
+        master_pressure_pa=50e5,
+        wheel_pressure_pa=(40e5,) * 4,
+        optimal_slip=(None,) * 4,
+    )
     from abs_mj.can_bridge.bus import close_bus, open_bus
+
     monitor = None
     try:
         p1.reset()
         p2.reset()
         assert p1.channel != p2.channel
-        monitor = open_bus({"interface": "virtual", "channel": p1.channel, "preserve_timestamps": True},
-                           role="monitor")
+        monitor = open_bus(
+            {"interface": "virtual", "channel": p1.channel, "preserve_timestamps": True},
+            role="monitor",
+        )
         times = []
         for k in range(400, 600):
             t = k * 0.0005
@@ -205,8 +244,16 @@ def test_fault_drop_rate():
 def test_fault_burst_loses_rear_wheel_speeds():
     """A burst of 15 lost rear wheel-speed frames (150 ms > the 100 ms timeout): the rear nodes
     fall back (WHEEL_SPEED_TIMEOUT), with scope "all" every wheel brakes conventionally, lamp on."""
-    _, path, rep = _fault_run({"messages": ["WHEEL_SPEEDS_REAR"], "burst_rate": 1.0, "burst_frames": 15,
-                               "start_s": T_FAULT - 0.001, "end_s": T_FAULT + 0.009}, scope="all")
+    _, path, rep = _fault_run(
+        {
+            "messages": ["WHEEL_SPEEDS_REAR"],
+            "burst_rate": 1.0,
+            "burst_frames": 15,
+            "start_s": T_FAULT - 0.001,
+            "end_s": T_FAULT + 0.009,
+        },
+        scope="all",
+    )
     assert rep["faults_injected"]["burst_dropped"] == 15
     for w in ("rl", "rr"):
         ev = _fallback(rep, f"ctrl_{w}")
@@ -222,8 +269,13 @@ def test_fault_latency_and_jitter():
     """20 ms extra latency + up to 4 ms jitter on the wheel-speed frames: measured end-to-end
     latency grows by that much, nothing falls back."""
     _, _, base = _fault_run({})
-    _, _, rep = _fault_run({"messages": ["WHEEL_SPEEDS_FRONT", "WHEEL_SPEEDS_REAR"], "extra_latency_s": 0.02,
-                            "jitter_s": 0.004})
+    _, _, rep = _fault_run(
+        {
+            "messages": ["WHEEL_SPEEDS_FRONT", "WHEEL_SPEEDS_REAR"],
+            "extra_latency_s": 0.02,
+            "jitter_s": 0.004,
+        }
+    )
     for w in dbc.WHEEL_KEYS:
         grow = rep["latency"][w]["mean_s"] - base["latency"][w]["mean_s"]
         assert 0.018 < grow < 0.026, (w, grow)
@@ -255,21 +307,28 @@ def test_fault_dead_sensor():
     assert not path.nodes[0].fallback
 
 
-@pytest.mark.parametrize("fault, code", [
-    ({"checksum_error_rate": 1.0}, "WHEEL_SPEED_CHECKSUM"),
-    ({"counter_repeat_rate": 1.0}, "WHEEL_SPEED_COUNTER"),
-    ({"wrong_length_rate": 1.0}, "WHEEL_SPEED_LENGTH"),
-])
+@pytest.mark.parametrize(
+    "fault, code",
+    [
+        ({"checksum_error_rate": 1.0}, "WHEEL_SPEED_CHECKSUM"),
+        ({"counter_repeat_rate": 1.0}, "WHEEL_SPEED_COUNTER"),
+        ({"wrong_length_rate": 1.0}, "WHEEL_SPEED_LENGTH"),
+    ],
+)
 def test_fault_corrupted_front_wheel_speeds(fault, code):
     """Every front wheel-speed frame corrupted for 0.2 s: rejected and counted; the front nodes
     fall back with the matching fault code."""
-    _, path, rep = _fault_run({**fault, "messages": ["WHEEL_SPEEDS_FRONT"], "start_s": T_FAULT,
-                               "end_s": T_FAULT + 0.2})
+    _, path, rep = _fault_run(
+        {**fault, "messages": ["WHEEL_SPEEDS_FRONT"], "start_s": T_FAULT, "end_s": T_FAULT + 0.2}
+    )
     for w in ("fl", "fr"):
         ev = _fallback(rep, f"ctrl_{w}")
         assert ev and ev[0]["fault"] == code, ev
-    key = {"WHEEL_SPEED_CHECKSUM": "checksum", "WHEEL_SPEED_COUNTER": "counter_repeat",
-           "WHEEL_SPEED_LENGTH": "wrong_length"}[code]
+    key = {
+        "WHEEL_SPEED_CHECKSUM": "checksum",
+        "WHEEL_SPEED_COUNTER": "counter_repeat",
+        "WHEEL_SPEED_LENGTH": "wrong_length",
+    }[code]
     assert rep["faults_detected"]["ctrl_fl"]["rx_by_message"]["WHEEL_SPEEDS_FRONT"][key] >= 15
     assert not _fallback(rep, "ctrl_rl")
 
@@ -281,7 +340,9 @@ def test_fault_unknown_ids_change_nothing():
     r, _, rep = _fault_run({"unknown_id_rate_hz": 1000.0})
     assert rep["faults_injected"]["unknown_id"] > 500
     for node in ("ctrl_fl", "hu"):
-        assert rep["faults_detected"][node]["rx"]["unknown_id"] == rep["faults_injected"]["unknown_id"]
+        assert (
+            rep["faults_detected"][node]["rx"]["unknown_id"] == rep["faults_injected"]["unknown_id"]
+        )
     assert any(k.startswith("UNKNOWN_0x") for k in rep["frames"])
     np.testing.assert_array_equal(base.signals["x_m"], r.signals["x_m"])
     np.testing.assert_array_equal(base.signals["pressure_pa"], r.signals["pressure_pa"])
@@ -296,13 +357,18 @@ def test_fault_bus_silence():
         ev = _fallback(rep, f"ctrl_{w}")
         assert ev and ev[0]["fault"] == "BUS_SILENCE"
     hu_ev = [e for e in rep["fallbacks"] if e["node"] == "hu"]
-    assert hu_ev[0]["fault"] == "COMMAND_TIMEOUT" and T_FAULT + 0.05 <= hu_ev[0]["t_s"] < T_FAULT + 0.06
+    assert (
+        hu_ev[0]["fault"] == "COMMAND_TIMEOUT"
+        and T_FAULT + 0.05 <= hu_ev[0]["t_s"] < T_FAULT + 0.06
+    )
     assert rep["faults_injected"]["silenced"] > 100
     assert rep["warning_lamp"] and path.hu.applied == [None] * 4
     assert rep["faults_detected"]["hu"]["node"]["stale_holds"] > 0
     # the silence ended: status frames went out again, with the lamp on and every wheel fallen back
     status = path.nodes[0].view.status
-    assert status["WARNING_LAMP"] == 1 and all(status[f"FALLBACK_{w.upper()}"] == 1 for w in dbc.WHEEL_KEYS)
+    assert status["WARNING_LAMP"] == 1 and all(
+        status[f"FALLBACK_{w.upper()}"] == 1 for w in dbc.WHEEL_KEYS
+    )
     assert status["FAULT_CODE"] in (FaultCode.BUS_SILENCE, FaultCode.COMMAND_TIMEOUT)
 
 
@@ -343,6 +409,7 @@ def test_python_can_config_chooses_the_interface(monkeypatch):
 
 def test_pace_realtime_follows_the_wall_clock():
     import time
+
     sc = scenarios.load(SPLIT).replace(sim={"max_time_s": 0.45, "hold_after_stop_s": 0.0})
     t0 = time.monotonic()
     result, _ = run_can(sc, {"enabled": True, "pace_realtime": True})
@@ -350,10 +417,14 @@ def test_pace_realtime_follows_the_wall_clock():
     assert time.monotonic() - t0 >= 0.45 - 0.2 - 0.01  # braking from 0.2 s to 0.45 s, paced
 
 
-@pytest.mark.skipif(not __import__("os").path.exists("/sys/class/net/vcan0"), reason="no vcan0 interface")
+@pytest.mark.skipif(
+    not __import__("os").path.exists("/sys/class/net/vcan0"), reason="no vcan0 interface"
+)
 def test_socketcan_vcan0():
     sc = scenarios.load(SPLIT).replace(sim={"max_time_s": 0.4})
-    result, path = run_can(sc, {"enabled": True, "bus": {"interface": "socketcan", "channel": "vcan0"}})
+    result, path = run_can(
+        sc, {"enabled": True, "bus": {"interface": "socketcan", "channel": "vcan0"}}
+    )
     assert result.error is None and path.interface == "socketcan"
 
 
@@ -392,9 +463,11 @@ def test_step_before_reset_is_refused():
 
 def test_quarter_car_over_can():
     """One wheel (fl): the front frame carries fr as SNA, no rear frame is sent."""
-    sc = scenarios.load(SPLIT).replace(vehicle={"model": "quarter_rigid", "initial_speed_kmh": 60.0},
-                                       road={"friction": {"type": "uniform", "surface": "wet_asphalt"}},
-                                       sim={"max_time_s": 1.0})
+    sc = scenarios.load(SPLIT).replace(
+        vehicle={"model": "quarter_rigid", "initial_speed_kmh": 60.0},
+        road={"friction": {"type": "uniform", "surface": "wet_asphalt"}},
+        sim={"max_time_s": 1.0},
+    )
     result, path = run_can(sc)
     assert result.error is None
     rep = result.metrics["can"]
@@ -407,8 +480,13 @@ def test_which_controller_runs_on_which_wheel_is_configuration():
     """[can.controllers]: the rear wheels get a fixed 30 bar cap, the front wheels keep the
     scenario's rule-based controller (the coordinator is dropped for a mixed set)."""
     sc = scenarios.load(SPLIT).replace(sim={"max_time_s": 1.0})
-    spec = {"enabled": True, "controllers": {"rl": {"name": "fixed_pressure", "params": {"pressure_bar": 30.0}},
-                                             "rr": {"name": "fixed_pressure", "params": {"pressure_bar": 30.0}}}}
+    spec = {
+        "enabled": True,
+        "controllers": {
+            "rl": {"name": "fixed_pressure", "params": {"pressure_bar": 30.0}},
+            "rr": {"name": "fixed_pressure", "params": {"pressure_bar": 30.0}},
+        },
+    }
     seen = []
     path = build_path(sc, spec)
     path.step_listeners.append(lambda t, meas, cmds, due: seen.append((t, cmds)))
@@ -417,15 +495,21 @@ def test_which_controller_runs_on_which_wheel_is_configuration():
     assert type(path.controllers[0]).__name__ == "RuleBasedAbs" and path.coordinator is None
     assert type(path.controllers[2]).__name__ == "FixedPressure"
     from abs_mj.brakes import PressureDemand
+
     assert all(c[2] == c[3] == PressureDemand(30e5) for _, c in seen[5:])
     assert any(c[0] is not None for _, c in seen)
     i = np.searchsorted(result.signals["t_s"], 0.9)
-    assert result.signals["pressure_pa"][i, 2] == pytest.approx(30e5, abs=0.6e5)  # demand band 0.5 bar
+    assert result.signals["pressure_pa"][i, 2] == pytest.approx(
+        30e5, abs=0.6e5
+    )  # demand band 0.5 bar
 
 
 def test_a_failed_start_leaves_no_bus_open(tmp_path):
     """The log file cannot be opened (after the buses were): reset() closes what it opened."""
-    path = build_path(scenarios.load(SPLIT), {"enabled": True, "log_file": str(tmp_path / "no" / "such" / "dir.asc")})
+    path = build_path(
+        scenarios.load(SPLIT),
+        {"enabled": True, "log_file": str(tmp_path / "no" / "such" / "dir.asc")},
+    )
     with pytest.raises(OSError):
         path.reset()
     assert open_buses() == [] and open_virtual_channels() == []

@@ -21,19 +21,21 @@ import numpy as np
 import pytest
 
 from abs_mj import scenarios
-from abs_mj.sim import Simulation
 from abs_mj.can_bridge import dbc
 from abs_mj.can_bridge.bus import Frame
 from abs_mj.can_bridge.config import ControllerNodeSettings, HydraulicUnitSettings
 from abs_mj.can_bridge.dbc import Codec
 from abs_mj.can_bridge.nodes import HydraulicUnitNode, Port
 from abs_mj.can_testing import Bench, build_path, no_bus_left_open  # noqa: F401  (autouse fixture)
+from abs_mj.sim import Simulation
 
 
 def _run(name: str, *, fast: bool, max_time_s: float, spec=None):
     sc = scenarios.load(name).replace(sim={"max_time_s": max_time_s})
     frames: list[tuple[float, int, bytes, str]] = []
-    path = build_path(sc, spec, frame_listeners=[lambda t, i, d, direction: frames.append((t, i, d, direction))])
+    path = build_path(
+        sc, spec, frame_listeners=[lambda t, i, d, direction: frames.append((t, i, d, direction))]
+    )
     path.fast_path = fast
     steps: list[tuple[int, float, object]] = []
     plain_step = path.step
@@ -52,24 +54,55 @@ def _run(name: str, *, fast: bool, max_time_s: float, spec=None):
     return result, steps, frames, can_report, metrics
 
 
-@pytest.mark.parametrize("name, max_time_s, spec", [
-    ("split_mu_100_can", 2.0, None),
-    ("split_mu_100_can_faults", 2.0, None),
-    # a bus so bad that commands go stale and time out: the unit's thresholds are crossed
-    ("split_mu_100_can", 1.0, {"enabled": True, "fallback_scope": "wheel",
-                               "hydraulic_unit": {"command_stale_s": 0.006},
-                               "faults": {"start_s": 0.1, "messages": ["BRAKE_CMD_FL", "BRAKE_CMD_RR"],
-                                          "burst_rate": 0.05, "burst_frames": 6, "jitter_s": 0.003,
-                                          "unknown_id_rate_hz": 300.0}}),
-    # the same without foreign frames: the run loop leaves quiet steps out while commands are stale
-    ("split_mu_100_can", 1.0, {"enabled": True, "fallback_scope": "wheel",
-                               "hydraulic_unit": {"command_stale_s": 0.006},
-                               "faults": {"start_s": 0.1, "messages": ["BRAKE_CMD_FL", "BRAKE_CMD_RR"],
-                                          "burst_rate": 0.05, "burst_frames": 6, "jitter_s": 0.003}}),
-])
+@pytest.mark.parametrize(
+    "name, max_time_s, spec",
+    [
+        ("split_mu_100_can", 2.0, None),
+        ("split_mu_100_can_faults", 2.0, None),
+        # a bus so bad that commands go stale and time out: the unit's thresholds are crossed
+        (
+            "split_mu_100_can",
+            1.0,
+            {
+                "enabled": True,
+                "fallback_scope": "wheel",
+                "hydraulic_unit": {"command_stale_s": 0.006},
+                "faults": {
+                    "start_s": 0.1,
+                    "messages": ["BRAKE_CMD_FL", "BRAKE_CMD_RR"],
+                    "burst_rate": 0.05,
+                    "burst_frames": 6,
+                    "jitter_s": 0.003,
+                    "unknown_id_rate_hz": 300.0,
+                },
+            },
+        ),
+        # the same without foreign frames: the run loop leaves quiet steps out while commands are stale
+        (
+            "split_mu_100_can",
+            1.0,
+            {
+                "enabled": True,
+                "fallback_scope": "wheel",
+                "hydraulic_unit": {"command_stale_s": 0.006},
+                "faults": {
+                    "start_s": 0.1,
+                    "messages": ["BRAKE_CMD_FL", "BRAKE_CMD_RR"],
+                    "burst_rate": 0.05,
+                    "burst_frames": 6,
+                    "jitter_s": 0.003,
+                },
+            },
+        ),
+    ],
+)
 def test_fast_path_is_the_full_evaluation(name, max_time_s, spec):
-    ref, ref_steps, ref_frames, ref_can, ref_metrics = _run(name, fast=False, max_time_s=max_time_s, spec=spec)
-    got, got_steps, got_frames, got_can, got_metrics = _run(name, fast=True, max_time_s=max_time_s, spec=spec)
+    ref, ref_steps, ref_frames, ref_can, ref_metrics = _run(
+        name, fast=False, max_time_s=max_time_s, spec=spec
+    )
+    got, got_steps, got_frames, got_can, got_metrics = _run(
+        name, fast=True, max_time_s=max_time_s, spec=spec
+    )
     # every step the fast run called: the same commands, or None (unchanged), as the full schedule;
     # the steps the run loop left out (CanControlPath.next_call_step) are ones where the full
     # schedule returned None
@@ -85,8 +118,9 @@ def test_fast_path_is_the_full_evaluation(name, max_time_s, spec):
             assert len(called) < len(ref_steps)
     assert got_frames == ref_frames
     assert json.dumps(got_can, sort_keys=True) == json.dumps(ref_can, sort_keys=True)
-    assert json.dumps(got_metrics, sort_keys=True, default=str) == json.dumps(ref_metrics, sort_keys=True,
-                                                                             default=str)
+    assert json.dumps(got_metrics, sort_keys=True, default=str) == json.dumps(
+        ref_metrics, sort_keys=True, default=str
+    )
     assert list(got.signals) == list(ref.signals)
     for key in ref.signals:
         np.testing.assert_array_equal(got.signals[key], ref.signals[key], err_msg=key)
@@ -98,10 +132,17 @@ def test_fast_path_is_the_full_evaluation(name, max_time_s, spec):
 
 def _hu(bench: Bench, *, scope: str, coordinator, fast: bool) -> HydraulicUnitNode:
     bus = bench.node_bus()
-    hu = HydraulicUnitNode(bus=bus, wheels=dbc.WHEEL_KEYS, port=Port(Codec(), bus=bus, name="hu"),
-                           settings=HydraulicUnitSettings(command_timeout_s=0.02),
-                           view_settings=ControllerNodeSettings(), command_stale_s=[0.004, 0.0075, 0.0075, 0.004],
-                           coordinator=coordinator, fallback_scope=scope, nominal_radius_m=0.316)
+    hu = HydraulicUnitNode(
+        bus=bus,
+        wheels=dbc.WHEEL_KEYS,
+        port=Port(Codec(), bus=bus, name="hu"),
+        settings=HydraulicUnitSettings(command_timeout_s=0.02),
+        view_settings=ControllerNodeSettings(),
+        command_stale_s=[0.004, 0.0075, 0.0075, 0.004],
+        coordinator=coordinator,
+        fallback_scope=scope,
+        nominal_radius_m=0.316,
+    )
     hu.fast_path = fast
     return hu
 
@@ -126,15 +167,33 @@ def _drive_hu(*, scope: str, with_coordinator: bool, fast: bool, seed: int):
                     if rng.random() < 0.03:
                         silent_until[w] = t + float(rng.choice([0.003, 0.006, 0.012, 0.03]))
                         continue
-                    kind = int(rng.choice([dbc.KIND_VALVE, dbc.KIND_VALVE, dbc.KIND_PRESSURE, dbc.KIND_DRIVER]))
-                    bench.send(dbc.command_message(w), {
-                        "CMD_KIND": kind, "VALVE_MODE": int(rng.integers(0, 3)), "ACTIVE": int(kind != 0),
-                        "FALLBACK": int(rng.random() < 0.002), "FRESH": int(rng.random() < 0.9),
-                        "PRESSURE_DEMAND": float(rng.choice([0.0, 20.0, 40.0])), "TORQUE_DEMAND": 0.0,
-                        "FAULT_CODE": 0, "SRC_COUNTER": int(rng.integers(0, 16))}, t)
+                    kind = int(
+                        rng.choice(
+                            [dbc.KIND_VALVE, dbc.KIND_VALVE, dbc.KIND_PRESSURE, dbc.KIND_DRIVER]
+                        )
+                    )
+                    bench.send(
+                        dbc.command_message(w),
+                        {
+                            "CMD_KIND": kind,
+                            "VALVE_MODE": int(rng.integers(0, 3)),
+                            "ACTIVE": int(kind != 0),
+                            "FALLBACK": int(rng.random() < 0.002),
+                            "FRESH": int(rng.random() < 0.9),
+                            "PRESSURE_DEMAND": float(rng.choice([0.0, 20.0, 40.0])),
+                            "TORQUE_DEMAND": 0.0,
+                            "FAULT_CODE": 0,
+                            "SRC_COUNTER": int(rng.integers(0, 16)),
+                        },
+                        t,
+                    )
             if k % 20 == 3:
                 for w in dbc.WHEEL_KEYS:
-                    bench.send(dbc.pressure_message(w), {"WHEEL_PRESSURE": 30.0, "MASTER_PRESSURE": 80.0}, t)
+                    bench.send(
+                        dbc.pressure_message(w),
+                        {"WHEEL_PRESSURE": 30.0, "MASTER_PRESSURE": 80.0},
+                        t,
+                    )
             hu.poll(t)
             out.append(hu.update(t, combine_due=k % 10 == 0))
         return out, dict(hu.counters), hu.events, hu.fallback, hu.fault_codes, hu.warning_lamp_t_s
@@ -163,9 +222,13 @@ def test_generated_layout_is_the_reference_loop(name):
             lo, hi = float(sig.minimum), float(sig.maximum)
             r = rng.random()
             if r < 0.1:  # out of range, NaN, or just outside cantools' slack: the reference decides
-                values[sig.name] = float(rng.choice([lo - 1.0, hi + 1.0, math.nan, hi + 2e-6, lo - 2e-6]))
+                values[sig.name] = float(
+                    rng.choice([lo - 1.0, hi + 1.0, math.nan, hi + 2e-6, lo - 2e-6])
+                )
             else:
-                values[sig.name] = float(rng.uniform(lo, hi)) if r < 0.7 else float(rng.choice([lo, hi]))
+                values[sig.name] = (
+                    float(rng.uniform(lo, hi)) if r < 0.7 else float(rng.choice([lo, hi]))
+                )
         if k % 50 == 7:
             values.pop(next(iter(values)))  # a missing signal
         assert layout.pack(values) == layout.pack_reference(values), values
@@ -181,8 +244,14 @@ def _fields(m: can.Message) -> dict:
 
 def test_frame_constructors_set_what_message_init_sets():
     for data in (b"", b"\x01\x02", bytes(range(8))):
-        ref = Frame(arbitration_id=0x123, data=data, dlc=len(data), is_extended_id=False, timestamp=0.25,
-                    is_rx=False)
+        ref = Frame(
+            arbitration_id=0x123,
+            data=data,
+            dlc=len(data),
+            is_extended_id=False,
+            timestamp=0.25,
+            is_rx=False,
+        )
         got = Frame.standard(0x123, data, 0.25)
         assert type(got) is Frame and _fields(got) == _fields(ref)
         assert type(got.data) is bytearray

@@ -24,6 +24,7 @@ def test_other_commands_still_refuse_unknown_options(capsys):
 def _bench_module():
     import importlib.util
     from pathlib import Path
+
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench.py"
     spec = importlib.util.spec_from_file_location("abs_mj_bench", path)
     mod = importlib.util.module_from_spec(spec)
@@ -63,20 +64,40 @@ def test_bench_script_runs_and_prints_every_layer():
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    out = subprocess.run([sys.executable, str(root / "benchmarks" / "bench.py"), "--seconds", "0.2",
-                          "--repeat", "1", "--sweep-runs", "0"], capture_output=True, text=True, timeout=600,
-                         cwd=root)
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(root / "benchmarks" / "bench.py"),
+            "--seconds",
+            "0.2",
+            "--repeat",
+            "1",
+            "--sweep-runs",
+            "0",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=root,
+    )
     assert out.returncode == 0, out.stderr
     text = out.stdout
     from abs_mj import native
+
     built = native.load() is not None  # without it the 'native' rows run Python, and say so
-    labels = ["(1) bare mj_step", "(2) plant alone, native (NativePlant.step)", "(3) full run, native plant",
-              "(4) 4 x rule_based over CAN + MCAP log", "python-can virtual bus:", "sum of these floors",
-              "constraint solver"] + (["C plant evaluation (timed in C)"] if built else [])
+    labels = [
+        "(1) bare mj_step",
+        "(2) plant alone, native (NativePlant.step)",
+        "(3) full run, native plant",
+        "(4) 4 x rule_based over CAN + MCAP log",
+        "python-can virtual bus:",
+        "sum of these floors",
+        "constraint solver",
+    ] + (["C plant evaluation (timed in C)"] if built else [])
     for label in labels:
         line = next((ln for ln in text.splitlines() if label in ln), None)
         assert line is not None, f"{label!r} missing from:\n{text}"
-        figure = float(line[len(line.split(label)[0]) + len(label):].split()[0].replace(",", ""))
+        figure = float(line[len(line.split(label)[0]) + len(label) :].split()[0].replace(",", ""))
         assert math.isfinite(figure) and figure > 0.0, line
     if built:
         assert "FELL BACK" not in text and "WARNING" not in text

@@ -7,14 +7,13 @@ import dataclasses
 
 import pytest
 
-from abs_mj import controllers
-from abs_mj import scenarios
-from abs_mj.interfaces import TorqueDemand, ValveCommand, ValveMode
-from abs_mj.errors import ParameterError, ScenarioError
-from abs_mj.scenario import Scenario
-from abs_mj.sim import controller_preset, make_controllers
+from abs_mj import controllers, scenarios
 from abs_mj.controllers.base import WheelMeasurement, register
 from abs_mj.controllers.coordinator import AbsCoordinator, CoordinatorParams
+from abs_mj.errors import ParameterError, ScenarioError
+from abs_mj.interfaces import TorqueDemand, ValveCommand, ValveMode
+from abs_mj.scenario import Scenario
+from abs_mj.sim import controller_preset, make_controllers
 
 BAR = 1e5
 
@@ -32,7 +31,9 @@ def test_auto_preset_follows_the_vehicle_model():
 def test_unknown_preset_names_the_field_and_the_allowed_values():
     car = scenarios.load("split_mu_100_abs")
     with pytest.raises(ScenarioError, match=r"controller.preset.*allowed.*full_car"):
-        Scenario.from_mapping({**car.to_mapping(), "controller": {"name": "rule_based", "preset": "race"}})
+        Scenario.from_mapping(
+            {**car.to_mapping(), "controller": {"name": "rule_based", "preset": "race"}}
+        )
     with pytest.raises(ParameterError, match="preset"):
         controllers.make("rule_based", preset="race")
 
@@ -57,19 +58,34 @@ def test_a_preset_with_an_unknown_field_fails_at_registration():
         period_s: float = 0.005
 
     with pytest.raises(ParameterError, match="gain"):
-        register("_test_bad_preset", description="-", paper="-", params=P,
-                 presets={"full_car": {"gain": 2.0}})(lambda p=P(): None)
+        register(
+            "_test_bad_preset",
+            description="-",
+            paper="-",
+            params=P,
+            presets={"full_car": {"gain": 2.0}},
+        )(lambda p=P(): None)
     assert "_test_bad_preset" not in controllers.REGISTRY
     with pytest.raises(ValueError, match="preset"):
-        register("_test_bad_preset", description="-", paper="-", params=P,
-                 presets={"track": {}})(lambda p=P(): None)
+        register("_test_bad_preset", description="-", paper="-", params=P, presets={"track": {}})(
+            lambda p=P(): None
+        )
 
 
 def _four(t, pressures_bar):
-    return [WheelMeasurement(t_s=t, wheel=w, wheel_speed_radps=60.0, wheel_radius_m=0.3,
-                             reference_speed_mps=20.0, longitudinal_accel_mps2=-5.0,
-                             master_pressure_pa=150 * BAR, wheel_pressure_pa=p * BAR)
-            for w, p in zip(("fl", "fr", "rl", "rr"), pressures_bar)]
+    return [
+        WheelMeasurement(
+            t_s=t,
+            wheel=w,
+            wheel_speed_radps=60.0,
+            wheel_radius_m=0.3,
+            reference_speed_mps=20.0,
+            longitudinal_accel_mps2=-5.0,
+            master_pressure_pa=150 * BAR,
+            wheel_pressure_pa=p * BAR,
+        )
+        for w, p in zip(("fl", "fr", "rl", "rr"), pressures_bar)
+    ]
 
 
 def test_gma_caps_a_torque_demand_through_the_brake_calibration():
@@ -84,8 +100,10 @@ def test_gma_caps_a_torque_demand_through_the_brake_calibration():
     # without the calibration the torque demand passes; select-low of torques still applies
     blind = AbsCoordinator(CoordinatorParams())
     blind.combine(_four(0.30, [30, 3, 10, 10]), [TorqueDemand(6000.0), dec, None, None])
-    out = blind.combine(_four(0.40, [20, 3, 10, 10]),
-                        [TorqueDemand(6000.0), dec, TorqueDemand(300.0), TorqueDemand(200.0)])
+    out = blind.combine(
+        _four(0.40, [20, 3, 10, 10]),
+        [TorqueDemand(6000.0), dec, TorqueDemand(300.0), TorqueDemand(200.0)],
+    )
     assert out[0].torque_nm == 6000.0 and out[2].torque_nm == out[3].torque_nm == 200.0
 
 

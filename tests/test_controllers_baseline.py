@@ -10,30 +10,61 @@ import math
 import numpy as np
 import pytest
 
-from abs_mj import controllers
-from abs_mj import scenarios
-from abs_mj.interfaces import PressureDemand, TorqueDemand, ValveCommand, ValveMode
-from abs_mj.errors import ParameterError
-from abs_mj.sim import Simulation
+from abs_mj import controllers, scenarios
 from abs_mj.controllers.base import WheelMeasurement
-from abs_mj.controllers.estimator import (G_MPS2, ReferenceSpeedEstimator, ReferenceSpeedParams, RollingRadiusAdaptation,
-                                   estimate_reference)
 from abs_mj.controllers.coordinator import AbsCoordinator, CoordinatorParams
+from abs_mj.controllers.estimator import (
+    G_MPS2,
+    ReferenceSpeedEstimator,
+    ReferenceSpeedParams,
+    RollingRadiusAdaptation,
+    estimate_reference,
+)
 from abs_mj.controllers.rule_based import Phase, RuleBasedAbs, RuleBasedParams
-from abs_mj.controllers.slip import (ConstantSlip, ConstantSlipParams, OracleParams, OracleSlip, PiSlip, PiSlipParams)
+from abs_mj.controllers.slip import (
+    ConstantSlip,
+    ConstantSlipParams,
+    OracleParams,
+    OracleSlip,
+    PiSlip,
+    PiSlipParams,
+)
+from abs_mj.errors import ParameterError
+from abs_mj.interfaces import PressureDemand, TorqueDemand, ValveCommand, ValveMode
+from abs_mj.sim import Simulation
 
 BAR = 1e5
-INC, HOLD, DEC = (ValveCommand(ValveMode.INCREASE), ValveCommand(ValveMode.HOLD),
-                  ValveCommand(ValveMode.DECREASE))
+INC, HOLD, DEC = (
+    ValveCommand(ValveMode.INCREASE),
+    ValveCommand(ValveMode.HOLD),
+    ValveCommand(ValveMode.DECREASE),
+)
 KMH = 1 / 3.6
 
 
-def meas(*, t: float, v_wheel: float, v_ref: float, wheel: str = "fl", p_bar: float = 50.0,
-         master_bar: float = 150.0, radius: float = 0.3, optimal: float | None = None) -> WheelMeasurement:
-    return WheelMeasurement(t_s=t, wheel=wheel, wheel_speed_radps=v_wheel / radius, wheel_radius_m=radius,
-                            reference_speed_mps=v_ref, longitudinal_accel_mps2=-9.0,
-                            master_pressure_pa=master_bar * BAR, vehicle_speed_mps=v_ref,
-                            wheel_pressure_pa=p_bar * BAR, true_optimal_slip=optimal)
+def meas(
+    *,
+    t: float,
+    v_wheel: float,
+    v_ref: float,
+    wheel: str = "fl",
+    p_bar: float = 50.0,
+    master_bar: float = 150.0,
+    radius: float = 0.3,
+    optimal: float | None = None,
+) -> WheelMeasurement:
+    return WheelMeasurement(
+        t_s=t,
+        wheel=wheel,
+        wheel_speed_radps=v_wheel / radius,
+        wheel_radius_m=radius,
+        reference_speed_mps=v_ref,
+        longitudinal_accel_mps2=-9.0,
+        master_pressure_pa=master_bar * BAR,
+        vehicle_speed_mps=v_ref,
+        wheel_pressure_pa=p_bar * BAR,
+        true_optimal_slip=optimal,
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -57,7 +88,10 @@ def test_registered_with_params_and_coordinators():
 def test_coordinator_settings_live_in_their_own_block():
     from abs_mj.build import build_parts, make_controllers
     from abs_mj.errors import ScenarioError
-    with pytest.raises(ParameterError, match=r"params\.select_low_rear.*controller\.coordinator\.select_low_rear"):
+
+    with pytest.raises(
+        ParameterError, match=r"params\.select_low_rear.*controller\.coordinator\.select_low_rear"
+    ):
         controllers.make("pi_slip", params={"select_low_rear": False})
     with pytest.raises(ParameterError, match=r"coordinator\.gma_typo: unknown field"):
         controllers.make_coordinator("rule_based", coordinator={"gma_typo": 1.0})
@@ -117,7 +151,9 @@ def test_estimator_all_wheels_locked_follows_accelerometer_plus_margin():
     # without an accelerometer only the plausibility limit remains: 1.3 g
     est2 = ReferenceSpeedEstimator(ReferenceSpeedParams(use_accelerometer=False))
     est2.update(t_s=0.0, wheel_speeds_mps=[25.0] * 4, accel_mps2=None)
-    v2 = _run_est(est2, t0=0.005, t1=1.0, dt=0.005, wheels=lambda t: [0.0] * 4, accel=lambda t: None)
+    v2 = _run_est(
+        est2, t0=0.005, t1=1.0, dt=0.005, wheels=lambda t: [0.0] * 4, accel=lambda t: None
+    )
     assert v2 == pytest.approx(25.0 - 1.3 * G_MPS2, abs=0.01)
 
 
@@ -128,7 +164,9 @@ def test_estimator_limits_implausible_deceleration_and_rise():
     assert v == pytest.approx(25.0 - 1.3 * G_MPS2 * 0.5, abs=0.01)  # never faster than 1.3 g
     est = ReferenceSpeedEstimator()
     est.update(t_s=0.0, wheel_speeds_mps=[20.0] * 4, accel_mps2=0.0)
-    v = est.update(t_s=0.005, wheel_speeds_mps=[20.0, 25.0, 20.0, 20.0], accel_mps2=0.0)  # sensor spike
+    v = est.update(
+        t_s=0.005, wheel_speeds_mps=[20.0, 25.0, 20.0, 20.0], accel_mps2=0.0
+    )  # sensor spike
     assert v == pytest.approx(20.0 + 0.5 * G_MPS2 * 0.005, abs=1e-9)
 
 
@@ -138,8 +176,10 @@ def test_estimator_through_abs_cycling_stays_close():
         return 25.0 - 9.0 * t
 
     def wheels(t):
-        return [v_true(t) * (1.0 - (0.135 + 0.115 * math.sin(2 * math.pi * 5 * t + k * math.pi / 2)))
-                for k in range(4)]
+        return [
+            v_true(t) * (1.0 - (0.135 + 0.115 * math.sin(2 * math.pi * 5 * t + k * math.pi / 2)))
+            for k in range(4)
+        ]
 
     est = ReferenceSpeedEstimator()
     est.update(t_s=0.0, wheel_speeds_mps=[25.0] * 4, accel_mps2=-9.0)
@@ -154,15 +194,36 @@ def test_estimator_through_abs_cycling_stays_close():
 
 def test_rolling_radius_adaptation_learns_while_free_and_freezes_when_braked():
     ad = RollingRadiusAdaptation()
-    ad.observe(reference_speed_mps=25.0, wheel_speed_radps=25.0 * 1.05 / 0.3, nominal_radius_m=0.3,
-               wheel_pressure_pa=0.0)
+    ad.observe(
+        reference_speed_mps=25.0,
+        wheel_speed_radps=25.0 * 1.05 / 0.3,
+        nominal_radius_m=0.3,
+        wheel_pressure_pa=0.0,
+    )
     assert ad.radius_m(0.3) == pytest.approx(0.3 / 1.05)
-    ad.observe(reference_speed_mps=25.0, wheel_speed_radps=10.0, nominal_radius_m=0.3, wheel_pressure_pa=50 * BAR)
-    ad.observe(reference_speed_mps=25.0, wheel_speed_radps=10.0, nominal_radius_m=0.3, wheel_pressure_pa=0.0)
+    ad.observe(
+        reference_speed_mps=25.0,
+        wheel_speed_radps=10.0,
+        nominal_radius_m=0.3,
+        wheel_pressure_pa=50 * BAR,
+    )
+    ad.observe(
+        reference_speed_mps=25.0,
+        wheel_speed_radps=10.0,
+        nominal_radius_m=0.3,
+        wheel_pressure_pa=0.0,
+    )
     assert ad.radius_m(0.3) == pytest.approx(0.3 / 1.05)  # frozen at the first braked sample
     ad2 = RollingRadiusAdaptation()
-    ad2.observe(reference_speed_mps=25.0, wheel_speed_radps=10.0, nominal_radius_m=0.3, wheel_pressure_pa=0.0)
-    assert ad2.factor == pytest.approx(1.10)  # a slipping wheel is never taken for a 2x radius error
+    ad2.observe(
+        reference_speed_mps=25.0,
+        wheel_speed_radps=10.0,
+        nominal_radius_m=0.3,
+        wheel_pressure_pa=0.0,
+    )
+    assert ad2.factor == pytest.approx(
+        1.10
+    )  # a slipping wheel is never taken for a 2x radius error
 
 
 # ---------------------------------------------------------------------------------------------
@@ -179,7 +240,9 @@ class _Wheel:
         self.t = 0.0
         self.v = 27.0
         self.vw = 27.0
-        self.c.step(meas(t=0.0, v_wheel=self.vw, v_ref=self.v, p_bar=0.0))  # free rolling: radius 1:1
+        self.c.step(
+            meas(t=0.0, v_wheel=self.vw, v_ref=self.v, p_bar=0.0)
+        )  # free rolling: radius 1:1
 
     def run(self, *, accel, duration, stop_if=None):
         cmds = []
@@ -235,7 +298,9 @@ def test_rule_based_cycle_phases():
     assert c.phase == Phase.BUILD_STEP
     duty_later = sum(x == INC for x in later) / len(later)
     assert duty_later < 0.5 * duty_first
-    assert duty_first == pytest.approx(1 / 3, abs=0.02) and duty_later == pytest.approx(1 / 7, abs=0.02)
+    assert duty_first == pytest.approx(1 / 3, abs=0.02) and duty_later == pytest.approx(
+        1 / 7, abs=0.02
+    )
 
 
 def test_rule_based_pulse_spike_at_low_slip_only_holds_and_standstill_hands_back():
@@ -276,7 +341,9 @@ def test_rule_based_low_mu_keeps_dumping_in_deep_slip():
 
 
 def _four(t, pressures_bar, wheels=("fl", "fr", "rl", "rr")):
-    return [meas(t=t, v_wheel=20.0, v_ref=22.0, wheel=w, p_bar=p) for w, p in zip(wheels, pressures_bar)]
+    return [
+        meas(t=t, v_wheel=20.0, v_ref=22.0, wheel=w, p_bar=p) for w, p in zip(wheels, pressures_bar)
+    ]
 
 
 def test_select_low_rear():
@@ -285,8 +352,10 @@ def test_select_low_rear():
     assert out[2] == DEC and out[3] == DEC
     out = co.combine(_four(0.005, [10, 10, 10, 10]), [None, None, None, HOLD])
     assert out[2] == HOLD and out[3] == HOLD
-    out = co.combine(_four(0.01, [10, 10, 10, 10]),
-                     [None, None, PressureDemand(pressure_pa=30 * BAR), PressureDemand(pressure_pa=20 * BAR)])
+    out = co.combine(
+        _four(0.01, [10, 10, 10, 10]),
+        [None, None, PressureDemand(pressure_pa=30 * BAR), PressureDemand(pressure_pa=20 * BAR)],
+    )
     assert out[2] == out[3] == PressureDemand(pressure_pa=20 * BAR)
     off = AbsCoordinator(CoordinatorParams(select_low_rear=False))
     out = off.combine(_four(0.0, [10, 10, 10, 10]), [None, None, INC, DEC])
@@ -305,13 +374,17 @@ def test_gma_arms_on_split_mu_and_limits_the_high_mu_wheel():
     assert out[0] == HOLD  # 4 bar apart, within allowance (30 bar/s * 0.1 s = 3 bar) + 5 bar band
     out = co.combine(_four(0.50, [7, 3, 10, 10]), [None, HOLD, None, None])
     assert out[0] == INC  # allowance 6 bar now: the rise resumes, pulsed
-    pulses = [co.combine(_four(0.50 + 0.005 * k, [7, 3, 10, 10]), [None, HOLD, None, None])[0]
-              for k in range(1, 11)]
+    pulses = [
+        co.combine(_four(0.50 + 0.005 * k, [7, 3, 10, 10]), [None, HOLD, None, None])[0]
+        for k in range(1, 11)
+    ]
     assert pulses.count(INC) == 2 and pulses.count(HOLD) == 8  # 5 ms increase, 20 ms hold
     # its own controller's dump always passes; a pressure demand is capped instead
     out = co.combine(_four(0.6, [5, 3, 10, 10]), [DEC, HOLD, None, None])
     assert out[0] == DEC
-    out = co.combine(_four(0.6, [5, 3, 10, 10]), [PressureDemand(pressure_pa=80 * BAR), HOLD, None, None])
+    out = co.combine(
+        _four(0.6, [5, 3, 10, 10]), [PressureDemand(pressure_pa=80 * BAR), HOLD, None, None]
+    )
     assert out[0].pressure_pa == pytest.approx((3 + 30 * 0.3) * BAR)
     off = AbsCoordinator(CoordinatorParams(yaw_moment_delay=False))
     out = off.combine(_four(0.30, [30, 3, 10, 10]), [None, DEC, None, None])
@@ -336,12 +409,21 @@ def test_pi_slip_engages_tracks_direction_and_antiwindup():
     p = PiSlipParams(engage_decel_mps2=1e3)  # synthetic steps in wheel speed: engage on slip only
     c = PiSlip(p)
     assert c.step(meas(t=0.0, v_wheel=25.0, v_ref=25.0, p_bar=0.0)) is None  # free rolling
-    assert c.step(meas(t=0.005, v_wheel=25.0 * 0.98, v_ref=25.0, p_bar=40.0)) is None  # below engage slip
-    d1 = c.step(meas(t=0.010, v_wheel=25.0 * 0.92, v_ref=25.0, p_bar=40.0))  # slip 0.08 < target: more
+    assert (
+        c.step(meas(t=0.005, v_wheel=25.0 * 0.98, v_ref=25.0, p_bar=40.0)) is None
+    )  # below engage slip
+    d1 = c.step(
+        meas(t=0.010, v_wheel=25.0 * 0.92, v_ref=25.0, p_bar=40.0)
+    )  # slip 0.08 < target: more
     assert isinstance(d1, PressureDemand) and d1.pressure_pa > 40 * BAR
     assert d1.pressure_pa <= (40 + p.windup_margin_bar) * BAR  # may not lead the wheel by more
-    d = [c.step(meas(t=0.015 + 0.005 * k, v_wheel=25.0 * 0.75, v_ref=25.0, p_bar=40.0)) for k in range(3)]
-    assert d[0].pressure_pa < d1.pressure_pa and d[2].pressure_pa < d[0].pressure_pa  # slip 0.25: less
+    d = [
+        c.step(meas(t=0.015 + 0.005 * k, v_wheel=25.0 * 0.75, v_ref=25.0, p_bar=40.0))
+        for k in range(3)
+    ]
+    assert (
+        d[0].pressure_pa < d1.pressure_pa and d[2].pressure_pa < d[0].pressure_pa
+    )  # slip 0.25: less
     for k in range(200):  # long too-much slip: the demand floors at 0 without winding up below it
         x = c.step(meas(t=0.05 + 0.005 * k, v_wheel=25.0 * 0.5, v_ref=25.0, p_bar=0.0))
     assert x.pressure_pa == 0.0
@@ -350,7 +432,9 @@ def test_pi_slip_engages_tracks_direction_and_antiwindup():
     assert c.step(meas(t=1.2, v_wheel=2.0, v_ref=2.0, p_bar=0.0)) is None  # standstill: driver
     t = PiSlip(PiSlipParams(output="torque"))
     t.step(meas(t=0.0, v_wheel=25.0, v_ref=25.0, p_bar=0.0))
-    assert isinstance(t.step(meas(t=0.005, v_wheel=25.0 * 0.9, v_ref=25.0, p_bar=40.0)), TorqueDemand)
+    assert isinstance(
+        t.step(meas(t=0.005, v_wheel=25.0 * 0.9, v_ref=25.0, p_bar=40.0)), TorqueDemand
+    )
 
 
 def test_constant_slip_bang_bang():
@@ -383,13 +467,23 @@ def test_oracle_needs_truth_and_caps_target():
 # ---------------------------------------------------------------------------------------------
 
 
-def _run(name: str, *, controller: str | None = None, params: dict | None = None,
-         reference: str = "true", **sections):
+def _run(
+    name: str,
+    *,
+    controller: str | None = None,
+    params: dict | None = None,
+    reference: str = "true",
+    **sections,
+):
     """Runs with the true reference speed by default: these tests measure the controllers' own
     tracking; the estimator's effect is tested separately (test_estimator_in_the_loop)."""
     sc = scenarios.load(name)
     if controller is not None:
-        sections["controller"] = {"name": controller, "params": params or {}, "reference": reference}
+        sections["controller"] = {
+            "name": controller,
+            "params": params or {},
+            "reference": reference,
+        }
     else:
         sections["controller"] = {**sc.config["controller"], "reference": reference}
     if sections:
@@ -398,7 +492,13 @@ def _run(name: str, *, controller: str | None = None, params: dict | None = None
     log: list[tuple[float, float, list[float]]] = []
 
     def listen(t, ms, out, due):
-        log.append((t, ms[0].vehicle_speed_mps, [float(getattr(c, "slip", math.nan)) for c in sim.controllers]))
+        log.append(
+            (
+                t,
+                ms[0].vehicle_speed_mps,
+                [float(getattr(c, "slip", math.nan)) for c in sim.controllers],
+            )
+        )
 
     sim.control.step_listeners.append(listen)
     r = sim.run()
@@ -474,8 +574,13 @@ def _slip_errors(run, target_of):
 
 def test_pi_and_oracle_hold_slip_near_target(dry_pi, dry_oracle):
     e_pi = _slip_errors(dry_pi, lambda r, i: r.sim.controllers[i].params.target_slip)
-    e_or = _slip_errors(dry_oracle, lambda r, i: (r.sim.controllers[i].params.target_fraction * 0.17
-                                                  + r.sim.controllers[i].params.target_offset))
+    e_or = _slip_errors(
+        dry_oracle,
+        lambda r, i: (
+            r.sim.controllers[i].params.target_fraction * 0.17
+            + r.sim.controllers[i].params.target_offset
+        ),
+    )
     for e in (e_pi, e_or):
         # measured: front median error -0.001 / -0.007, 90th percentile |error| 0.05 / 0.08
         assert np.all(np.abs(np.median(e[:, :2], axis=0)) < 0.02)
@@ -486,8 +591,15 @@ def test_pi_and_oracle_hold_slip_near_target(dry_pi, dry_oracle):
 
 
 def test_oracle_is_the_bound_on_dry_asphalt(dry_none, dry_rule, dry_pi, dry_oracle):
-    d = {k: r.metrics["stopping_distance_m"] for k, r in
-         (("none", dry_none), ("rule_based", dry_rule), ("pi_slip", dry_pi), ("oracle", dry_oracle))}
+    d = {
+        k: r.metrics["stopping_distance_m"]
+        for k, r in (
+            ("none", dry_none),
+            ("rule_based", dry_rule),
+            ("pi_slip", dry_pi),
+            ("oracle", dry_oracle),
+        )
+    }
     # measured: oracle 39.6, pi 39.7, rule_based 42.3, none 52.5 m. The PI's fixed target (0.12)
     # happens to sit where the oracle aims on dry asphalt (0.75 x 0.17), so the two nearly tie here.
     assert d["oracle"] <= min(d["pi_slip"], d["rule_based"], d["none"])
@@ -509,13 +621,21 @@ def test_estimator_on_recorded_stops(dry_none, split_rule):
     # sensor reads (the loop's input), which adds -g sin(pitch) during the dive. With every wheel
     # locked the estimator can only integrate the accelerometer, so that bias (~0.5 m/s^2 at a 3 deg
     # dive) adds up: measured -2.78 m/s with the sensor, -1.52 m/s with the kinematic signal.
-    cases = ((dry_none, "ax_mps2", 2.0), (dry_none, "accel_x_sensor_mps2", 3.0),
-             (split_rule, "ax_mps2", 1.0), (split_rule, "accel_x_sensor_mps2", 1.0))
+    cases = (
+        (dry_none, "ax_mps2", 2.0),
+        (dry_none, "accel_x_sensor_mps2", 3.0),
+        (split_rule, "ax_mps2", 1.0),
+        (split_rule, "accel_x_sensor_mps2", 1.0),
+    )
     for run, accel, bound in cases:
         s = run.signals
         t, v = s["t_s"], s["speed_mps"]
-        vr = estimate_reference(t_s=t, wheel_speeds_mps=s["omega_radps"] * s["radius_m"][0], accel_mps2=s[accel],
-                                period_s=0.005)
+        vr = estimate_reference(
+            t_s=t,
+            wheel_speeds_mps=s["omega_radps"] * s["radius_m"][0],
+            accel_mps2=s[accel],
+            period_s=0.005,
+        )
         m = (t > 0.2) & (v > 3.0)
         err = vr[m] - v[m]
         # measured: locked wheels -1.52 .. +0.05 m/s (kinematic); split mu under ABS -0.22 .. +0.60 m/s
@@ -523,8 +643,12 @@ def test_estimator_on_recorded_stops(dry_none, split_rule):
     # locked wheels: the reference can only fall with the accelerometer, it never runs above
     s = dry_none.signals
     for accel in ("ax_mps2", "accel_x_sensor_mps2"):
-        vr = estimate_reference(t_s=s["t_s"], wheel_speeds_mps=s["omega_radps"] * s["radius_m"][0],
-                                accel_mps2=s[accel], period_s=0.005)
+        vr = estimate_reference(
+            t_s=s["t_s"],
+            wheel_speeds_mps=s["omega_radps"] * s["radius_m"][0],
+            accel_mps2=s[accel],
+            period_s=0.005,
+        )
         locked = (s["t_s"] > 0.8) & (s["speed_mps"] > 3.0)
         assert np.all(vr[locked] <= s["speed_mps"][locked] + 0.1)
 

@@ -16,13 +16,25 @@ import numpy as np
 import pytest
 
 from abs_mj import controllers
-from abs_mj.interfaces import TorqueDemand
-from abs_mj.errors import ParameterError
 from abs_mj.controllers.base import WheelMeasurement
-from abs_mj.controllers.dash2012 import (DashModel, SmcCore, SmcDash, SmcDashParams, adapt_theta, b_bounds, control_law,
-                                  gain_k, sat, sliding_surface_35, sliding_surface_36, slip_ratio)
-from abs_mj.scenarios.papers import format_rows
+from abs_mj.controllers.dash2012 import (
+    DashModel,
+    SmcCore,
+    SmcDash,
+    SmcDashParams,
+    adapt_theta,
+    b_bounds,
+    control_law,
+    gain_k,
+    sat,
+    sliding_surface_35,
+    sliding_surface_36,
+    slip_ratio,
+)
+from abs_mj.errors import ParameterError
+from abs_mj.interfaces import TorqueDemand
 from abs_mj.scenarios.papers import dash2012 as repro
+from abs_mj.scenarios.papers import format_rows
 
 TABLE1 = SmcDashParams()  # Dash Table 1 values
 
@@ -40,7 +52,9 @@ def test_sat_is_the_boundary_layer_of_eq_33():
         assert sat(y) == 1.0 and sat(-y) == -1.0  # outside: sgn
     ys = np.linspace(-3, 3, 601)
     vals = np.array([sat(y) for y in ys])
-    assert np.all(np.diff(vals) >= 0) and np.max(np.abs(np.diff(vals))) <= 0.01 + 1e-12  # monotone, continuous
+    assert (
+        np.all(np.diff(vals) >= 0) and np.max(np.abs(np.diff(vals))) <= 0.01 + 1e-12
+    )  # monotone, continuous
     assert all(sat(-y) == -sat(y) for y in ys)  # odd
 
 
@@ -66,8 +80,9 @@ def test_slip_ratio_eq_18_sign():
     assert slip_ratio(100.0, 100.0) == 0.0
 
 
-def _plant_rates(mdl: DashModel, theta: float, x1: float, x2: float, tb: float, b_scale: float = 1.0
-                 ) -> tuple[float, float]:
+def _plant_rates(
+    mdl: DashModel, theta: float, x1: float, x2: float, tb: float, b_scale: float = 1.0
+) -> tuple[float, float]:
     """Dash eq. (9)-(12): x1_dot = f1 + c1 mu, x2_dot = f2 + c2 mu + b_scale c3 T_b, mu from (6)."""
     mu = theta * mdl.mu_shape(slip_ratio(x1, x2))
     return mdl.f1(x1) + mdl.c1 * mu, mdl.f2(x2) + mdl.c2 * mu + b_scale * mdl.c3 * tb
@@ -145,17 +160,23 @@ def test_adaptation_sign_eq_47_and_projection():
     # s > 0 (slip smaller than wanted: the wheel spins up more than the model says) -> more friction
     assert adapt_theta(0.5, h_hat=20.0, s=0.01, gamma=0.5, dt=0.001, lo=0.05, hi=1.2) > 0.5
     assert adapt_theta(0.5, h_hat=20.0, s=-0.01, gamma=0.5, dt=0.001, lo=0.05, hi=1.2) < 0.5
-    assert adapt_theta(0.5, h_hat=20.0, s=0.01, gamma=0.5, dt=0.001, lo=0.05, hi=1.2) == pytest.approx(
-        0.5 + 0.001 * 20.0 * 0.01 / 0.5)
+    assert adapt_theta(
+        0.5, h_hat=20.0, s=0.01, gamma=0.5, dt=0.001, lo=0.05, hi=1.2
+    ) == pytest.approx(0.5 + 0.001 * 20.0 * 0.01 / 0.5)
     assert adapt_theta(1.19, h_hat=1e3, s=1.0, gamma=0.5, dt=1.0, lo=0.05, hi=1.2) == 1.2
     assert adapt_theta(0.06, h_hat=1e3, s=-1.0, gamma=0.5, dt=1.0, lo=0.05, hi=1.2) == 0.05
 
 
 def test_control_law_eq_32():
-    assert control_law(b_hat=2.0, u_hat=4.0, k=6.0, s=0.01, phi=0.05) == pytest.approx((4.0 - 6.0 * 0.2) / 2.0)
-    assert control_law(b_hat=2.0, u_hat=4.0, k=6.0, s=1.0, phi=0.05) == pytest.approx((4.0 - 6.0) / 2.0)
-    assert gain_k(beta=1.2, fa_bound=1.0, h_bound=2.0, theta_max=1.0, eta=0.5, u_hat=-10.0) == pytest.approx(
-        1.2 * (1.0 + 2.0 + 0.5) + 0.2 * 10.0)
+    assert control_law(b_hat=2.0, u_hat=4.0, k=6.0, s=0.01, phi=0.05) == pytest.approx(
+        (4.0 - 6.0 * 0.2) / 2.0
+    )
+    assert control_law(b_hat=2.0, u_hat=4.0, k=6.0, s=1.0, phi=0.05) == pytest.approx(
+        (4.0 - 6.0) / 2.0
+    )
+    assert gain_k(
+        beta=1.2, fa_bound=1.0, h_bound=2.0, theta_max=1.0, eta=0.5, u_hat=-10.0
+    ) == pytest.approx(1.2 * (1.0 + 2.0 + 0.5) + 0.2 * 10.0)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -163,8 +184,15 @@ def test_control_law_eq_32():
 # ------------------------------------------------------------------------------------------------
 
 
-def _synthetic(p: SmcDashParams, *, mu_p, t_end: float, b_scale: float = 1.0, v0: float = 25.0,
-               dt: float = 1e-4):
+def _synthetic(
+    p: SmcDashParams,
+    *,
+    mu_p,
+    t_end: float,
+    b_scale: float = 1.0,
+    v0: float = 25.0,
+    dt: float = 1e-4,
+):
     """Dash's model (9)-(12) as the plant (the controller's nominal values, the input gain b = c3
     optionally scaled), controller at its period with zero-order hold. mu_p may be a function of
     time. Returns arrays t, lam, theta."""
@@ -228,7 +256,12 @@ def test_registered_with_paper_defaults_and_validation():
     info = controllers.REGISTRY["smc_dash"]
     assert info.params is SmcDashParams and "Dash" in info.paper
     p = SmcDashParams()
-    assert (p.vehicle_mass_kg, p.wheel_inertia_kg_m2, p.wheel_radius_m, p.n_wheels) == (1400.0, 0.65, 0.31, 4.0)
+    assert (p.vehicle_mass_kg, p.wheel_inertia_kg_m2, p.wheel_radius_m, p.n_wheels) == (
+        1400.0,
+        0.65,
+        0.31,
+        4.0,
+    )
     assert (p.lambda_d, p.max_torque_nm, p.uncertainty, p.surface) == (0.2, 2000.0, 0.2, 36)
     assert controllers.make("smc_dash", params={"surface": 35}).params.surface == 35
     with pytest.raises(ParameterError):
@@ -242,9 +275,16 @@ def test_step_returns_a_bounded_torque_demand_and_hands_over_near_standstill():
     c.reset()
 
     def meas(v, omega):
-        return WheelMeasurement(t_s=0.0, wheel="fl", wheel_speed_radps=omega, wheel_radius_m=0.3257,
-                                reference_speed_mps=v, longitudinal_accel_mps2=0.0, master_pressure_pa=0.0,
-                                vehicle_speed_mps=v)
+        return WheelMeasurement(
+            t_s=0.0,
+            wheel="fl",
+            wheel_speed_radps=omega,
+            wheel_radius_m=0.3257,
+            reference_speed_mps=v,
+            longitudinal_accel_mps2=0.0,
+            master_pressure_pa=0.0,
+            vehicle_speed_mps=v,
+        )
 
     cmd = c.step(meas(25.0, 25.0 / 0.31))  # free rolling: slip 0 < 0.2 -> brake
     assert isinstance(cmd, TorqueDemand) and 0.0 < cmd.torque_nm <= 2000.0
@@ -280,7 +320,9 @@ def test_slip_tracks_lambda_d(defaults, surface):
     assert m["settling_time_s"] < 0.3
     assert m["steady_rms_error"] < 0.004
     assert m["steady_rms_s"] < 0.004  # "the sliding variable converges to zero" (sec. V)
-    assert m["lock_time_above_15kmh_s"] == 0.0 and m["peak_slip"] < 0.35  # "the controller avoids locking"
+    assert (
+        m["lock_time_above_15kmh_s"] == 0.0 and m["peak_slip"] < 0.35
+    )  # "the controller avoids locking"
 
 
 @pytest.mark.parametrize("surface", [35, 36])
@@ -300,13 +342,18 @@ def test_stop_is_near_the_friction_limit(defaults, surface):
     assert m["ideal_stop_m"] < m["stopping_distance_m"] < 1.025 * m["ideal_stop_m"]
 
 
-@pytest.mark.xfail(strict=True, reason="not reproduced: at equal parameters surface (36) chatters as much as "
-                   "(35) or more (HF torque ratio 1.57 at the defaults, 1.07 with phi = 0.01); see "
-                   "test_why_the_integral_surface_chatters_less_only_without_adaptation")
+@pytest.mark.xfail(
+    strict=True,
+    reason="not reproduced: at equal parameters surface (36) chatters as much as "
+    "(35) or more (HF torque ratio 1.57 at the defaults, 1.07 with phi = 0.01); see "
+    "test_why_the_integral_surface_chatters_less_only_without_adaptation",
+)
 def test_paper_claim_surface_36_chatters_less_than_35(defaults):
     """Dash sec. V-VI: the torque and voltage of surface (36) chatter less than those of (35)."""
     thin = {S: repro.run_case(S, phi=repro.THIN_PHI) for S in (35, 36)}
-    assert thin[35].metrics["hf_torque_rms_nm"] > 50.0  # the thin layer does chatter (the figures' regime)
+    assert (
+        thin[35].metrics["hf_torque_rms_nm"] > 50.0
+    )  # the thin layer does chatter (the figures' regime)
     for res in (defaults, thin):
         assert res[36].metrics["hf_torque_rms_nm"] < res[35].metrics["hf_torque_rms_nm"]
         assert res[36].metrics["hf_voltage_rms_v"] < res[35].metrics["hf_voltage_rms_v"]
@@ -334,16 +381,21 @@ def test_why_the_integral_surface_chatters_less_only_without_adaptation():
     adaptive35 = repro.run_case(35).metrics
     assert fixed35["steady_mean_abs_error"] > 3.0 * fixed36["steady_mean_abs_error"]
     assert adaptive35["steady_mean_abs_error"] < 0.5 * fixed36["steady_mean_abs_error"]
-    thinned = [repro.run_case(35, phi=phi, **repro.NO_ADAPT).metrics for phi in repro.NO_ADAPT_THIN_PHIS]
+    thinned = [
+        repro.run_case(35, phi=phi, **repro.NO_ADAPT).metrics for phi in repro.NO_ADAPT_THIN_PHIS
+    ]
     for m in thinned:  # no layer width gives (35) (36)'s accuracy ...
         assert m["steady_mean_abs_error"] > fixed36["steady_mean_abs_error"]
-    assert thinned[-1]["hf_torque_rms_nm"] > 50.0 > 1.0 > fixed36["hf_torque_rms_nm"]  # ... before it chatters
+    assert (
+        thinned[-1]["hf_torque_rms_nm"] > 50.0 > 1.0 > fixed36["hf_torque_rms_nm"]
+    )  # ... before it chatters
 
 
-def test_reproduction_table(capsys):
+def test_reproduction_table():
     rows = repro.reproduce()
-    with capsys.disabled():
-        print("\n" + format_rows(rows))
+    print("\n" + format_rows(rows))  # captured; `abs-mj reproduce dash2012` prints the same table
     assert all(r["theirs"] in (None, repro.PAPER_RECOVERY_S) for r in rows)
     recovery = [r for r in rows if r["quantity"] == "near-lock recovery time"]
-    assert len(recovery) == 2 and all(math.isnan(r["ours"]) for r in recovery)  # not reproduced: never near lock
+    assert len(recovery) == 2 and all(
+        math.isnan(r["ours"]) for r in recovery
+    )  # not reproduced: never near lock

@@ -11,6 +11,7 @@ import math
 import pytest
 
 from abs_mj import controllers
+
 CONTROLLERS = ("smc_dash", "yi_adaptive", "yi_ideal_peak_slip")
 HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")
 OTHERS = ("mu_jump_high_to_low", "mu_jump_low_to_high", "split_mu_100_abs")
@@ -21,8 +22,10 @@ SPEEDS_KMH = (50.0, 130.0)
 # plus a fixed -xi s_tilde; past the peak the tyre slope R^2 N |mu'| / (I v) outgrows xi below ~9 m/s on wet.
 # Without the adaptation of M_b (18) nothing trims the feed-forward; the fixes tried (a wheel-speed
 # margin on the target, mu from the speed, a mu filter) moved the lock to dry or cost 5-40 % on dry.
-KNOWN_LOCKS = {("yi_ideal_peak_slip", "stop_100_wet_asphalt_abs", 50.0),
-               ("yi_ideal_peak_slip", "stop_100_wet_asphalt_abs", 130.0)}
+KNOWN_LOCKS = {
+    ("yi_ideal_peak_slip", "stop_100_wet_asphalt_abs", 50.0),
+    ("yi_ideal_peak_slip", "stop_100_wet_asphalt_abs", 130.0),
+}
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +55,10 @@ def test_no_lock_and_a_stop_on_homogeneous_roads(runs, name):
         assert r.error is None, (scn, r.error)
         m = r.metrics
         assert m["stopped"] and math.isfinite(m["stopping_distance_m"]), scn
-        assert all(v == 0.0 for v in m["lock_time_above_15kmh_s"].values()), (scn, m["lock_time_above_15kmh_s"])
+        assert all(v == 0.0 for v in m["lock_time_above_15kmh_s"].values()), (
+            scn,
+            m["lock_time_above_15kmh_s"],
+        )
 
 
 @pytest.mark.parametrize("name", CONTROLLERS)
@@ -71,17 +77,33 @@ def test_no_spin_on_split_mu(runs, name):
 
 @pytest.mark.parametrize("name", CONTROLLERS)
 def test_dry_stop_beats_locked_wheels(runs, name):
-    assert runs[name, "stop_100_dry_asphalt_abs"].metrics["stopping_distance_m"] < 0.9 * LOCKED_WHEEL_DRY_M
+    assert (
+        runs[name, "stop_100_dry_asphalt_abs"].metrics["stopping_distance_m"]
+        < 0.9 * LOCKED_WHEEL_DRY_M
+    )
 
 
-@pytest.mark.parametrize("case", [
-    pytest.param((name, scn, kmh), id=f"{name}-{scn}-{kmh:g}",
-                 marks=[pytest.mark.xfail(strict=True, reason="see KNOWN_LOCKS")]
-                 if (name, scn, kmh) in KNOWN_LOCKS else [])
-    for name in CONTROLLERS for scn in HOMOGENEOUS for kmh in SPEEDS_KMH])
+@pytest.mark.parametrize(
+    "case",
+    [
+        pytest.param(
+            (name, scn, kmh),
+            id=f"{name}-{scn}-{kmh:g}",
+            marks=[pytest.mark.xfail(strict=True, reason="see KNOWN_LOCKS")]
+            if (name, scn, kmh) in KNOWN_LOCKS
+            else [],
+        )
+        for name in CONTROLLERS
+        for scn in HOMOGENEOUS
+        for kmh in SPEEDS_KMH
+    ],
+)
 def test_no_lock_and_a_stop_from_50_and_130_kmh(speed_runs, case):
     r = speed_runs[case]
     assert r.error is None, (case, r.error)
     m = r.metrics
     assert m["stopped"] and math.isfinite(m["stopping_distance_m"]), case
-    assert all(v == 0.0 for v in m["lock_time_above_15kmh_s"].values()), (case, m["lock_time_above_15kmh_s"])
+    assert all(v == 0.0 for v in m["lock_time_above_15kmh_s"].values()), (
+        case,
+        m["lock_time_above_15kmh_s"],
+    )

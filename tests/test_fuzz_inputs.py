@@ -13,34 +13,51 @@ import pytest
 
 SEED = 0
 SCENARIOS_PER_CATEGORY = 12  # ~240 files
-LOGS_PER_CATEGORY = 4        # ~30 logs, 4 commands each
+LOGS_PER_CATEGORY = 4  # ~30 logs, 4 commands each
 FRAMES = 20_000
 
 # category -> why it fails today (exception, where raised)
 XFAIL = {
     ("scenario", "invalid UTF-8"): "UnicodeDecodeError from tomllib.load in Scenario.from_file",
-    ("scenario",
-     "integer > 4300 digits"): "ValueError (int digit limit) from tomllib in Scenario.from_file",
+    (
+        "scenario",
+        "integer > 4300 digits",
+    ): "ValueError (int digit limit) from tomllib in Scenario.from_file",
     ("scenario", "deep nesting"): "RecursionError from tomllib in Scenario.from_file",
-    ("scenario",
-     "[can] log_file"): "the CAN log file is opened at run start (can_bridge/path.py:_open)",
-    ("scenario",
-     "[can] bus"): "CanInterfaceNotImplementedError from can_bridge/bus.py:resolve_config",
-    ("scenario", "section not a table"):
-        "TypeError / ValueError from dict() on road, surfaces, brakes, can in "
-        "Scenario.from_mapping",
-    ("scenario",
-     "odd paths"): "a binary file: UnicodeDecodeError from tomllib.load in Scenario.from_file",
-    ("log", "tampered abs-mj log"):
-        "report: ValueError 'too few samples to plot' (abs_mj/report.py:write_report), "
-        "KeyError and JSONDecodeError from abs_mj/log/reader.py (signals, wheels, metrics)",
-    ("log",
-     "foreign MCAP"): "ValueError 'too few samples to plot' from abs_mj/report.py:write_report",
+    (
+        "scenario",
+        "[can] log_file",
+    ): "the CAN log file is opened at run start (can_bridge/path.py:_open)",
+    (
+        "scenario",
+        "[can] bus",
+    ): "CanInterfaceNotImplementedError from can_bridge/bus.py:resolve_config",
+    (
+        "scenario",
+        "section not a table",
+    ): "TypeError / ValueError from dict() on road, surfaces, brakes, can in Scenario.from_mapping",
+    (
+        "scenario",
+        "odd paths",
+    ): "a binary file: UnicodeDecodeError from tomllib.load in Scenario.from_file",
+    (
+        "log",
+        "tampered abs-mj log",
+    ): "report: ValueError 'too few samples to plot' (abs_mj/report.py:write_report), "
+    "KeyError and JSONDecodeError from abs_mj/log/reader.py (signals, wheels, metrics)",
+    (
+        "log",
+        "foreign MCAP",
+    ): "ValueError 'too few samples to plot' from abs_mj/report.py:write_report",
     ("frames", "mixed command kinds at the unit"): "TypeError in controllers/coordinator.py:_lower",
-    ("frames",
-     "known: rear PressureDemand + TorqueDemand"): "TypeError in controllers/coordinator.py:_lower",
-    ("frames", "known: negative TorqueDemand, clock back"):
-        "ParameterError from TorqueDemand in controllers/coordinator.py:_limit",
+    (
+        "frames",
+        "known: rear PressureDemand + TorqueDemand",
+    ): "TypeError in controllers/coordinator.py:_lower",
+    (
+        "frames",
+        "known: negative TorqueDemand, clock back",
+    ): "ParameterError from TorqueDemand in controllers/coordinator.py:_limit",
 }
 
 
@@ -51,8 +68,16 @@ def _param(kind: str, category: str) -> pytest.param:
 
 
 SCENARIO_CATEGORIES = list(fz.all_scenario_cases(SEED))
-LOG_CATEGORIES = ["valid log (baseline)", "truncated", "no footer", "flipped bytes", "zeroed range",
-                  "not a log file", "foreign MCAP", "tampered abs-mj log"]
+LOG_CATEGORIES = [
+    "valid log (baseline)",
+    "truncated",
+    "no footer",
+    "flipped bytes",
+    "zeroed range",
+    "not a log file",
+    "foreign MCAP",
+    "tampered abs-mj log",
+]
 FRAME_CATEGORIES = list(fz.frame_cases(FRAMES, SEED))
 
 
@@ -62,8 +87,10 @@ def scenario_cases():
 
 
 def _report(tally: fz.Tally) -> str:
-    return "\n".join(f"{g['n']} x {cmd}: {what} at {where or '?'} (e.g. {g['example']})"
-                     for (cmd, what, where), g in tally.groups.items())
+    return "\n".join(
+        f"{g['n']} x {cmd}: {what} at {where or '?'} (e.g. {g['example']})"
+        for (cmd, what, where), g in tally.groups.items()
+    )
 
 
 @pytest.mark.parametrize("category", [_param("scenario", c) for c in SCENARIO_CATEGORIES])
@@ -113,7 +140,9 @@ def test_frames_and_times_raise_nothing_in_the_nodes(category):
     for fc in fz.frame_cases(FRAMES, SEED)[category]:
         fz.run_frame_case(fc, st)
     assert st.frames > 0
-    problems = [f"{e['n']} x {api}: {what} at {e['where']} (e.g. {e['example'][:120]})"
-                for (api, what), e in st.exceptions.items()]
+    problems = [
+        f"{e['n']} x {api}: {what} at {e['where']} (e.g. {e['example'][:120]})"
+        for (api, what), e in st.exceptions.items()
+    ]
     problems += [f"{n} exception(s) swallowed by {k}.feed" for k, n in st.swallowed.items() if n]
     assert not problems, "\n".join(problems)

@@ -12,12 +12,12 @@ import pytest
 
 from abs_mj import controllers
 from abs_mj.brakes import BrakeSystem, make_brakes
-from abs_mj.interfaces import TorqueDemand
-from abs_mj.errors import ParameterError
-from abs_mj.tyre import Rational, peak, surface
 from abs_mj.controllers import li2020 as li
+from abs_mj.errors import ParameterError
+from abs_mj.interfaces import TorqueDemand
 from abs_mj.scenarios.papers import format_rows, load_all
 from abs_mj.scenarios.papers import li2020 as repro
+from abs_mj.tyre import Rational, peak, surface
 
 DT = 0.005
 
@@ -117,7 +117,9 @@ def test_warm_start_is_the_ideal_controller_at_the_rule_centres():
     th = li.initial_consequents(p)
     hold = 0.4 * (1.0 * 9.8 * 0.8 / 0.3 + 0.3 * 400.0 * 9.8)  # mu_n (J g (1 - lambda) / R + R m g)
     assert th[2] == pytest.approx(hold)
-    assert th[4] - th[2] == pytest.approx(1.0 * 30.0 / 0.3 * li.psi(math.pi / 6, alpha=100, beta=20) * math.pi / 6)
+    assert th[4] - th[2] == pytest.approx(
+        1.0 * 30.0 / 0.3 * li.psi(math.pi / 6, alpha=100, beta=20) * math.pi / 6
+    )
     assert list(th) == sorted(th)
     assert li.initial_consequents(li.AfsmcParams(warm_start=False)) == (0.0,) * 5
 
@@ -140,7 +142,9 @@ def test_msmes_stops_at_a_flat_peak():
     sk = li.Msmes(li.MsmesAfsmcParams())
     refs = _feed(sk, [0.5] * int(0.6 / DT))
     assert not sk.seeking and sk.stops == 1
-    i_stop = next(i for i in range(len(refs)) if refs[i] == refs[-1] and all(r == refs[-1] for r in refs[i:]))
+    i_stop = next(
+        i for i in range(len(refs)) if refs[i] == refs[-1] and all(r == refs[-1] for r in refs[i:])
+    )
     assert 0.25 <= i_stop * DT <= 0.35  # second relay switch: 0.1 s to the first, 0.2 s more
     assert abs(sk.e_dot) < 1.0
 
@@ -185,10 +189,12 @@ def test_esa_finds_the_peak_of_a_static_map():
     for _ in range(int(3.0 / DT)):
         e_refs.append(esa.update(mu=road.mu(esa.slip_ref), dt=DT))
         m_refs.append(ms.update(mu=road.mu(ms.slip_ref), dt=DT))
-    late = np.array(e_refs[int(1.0 / DT):])
-    assert abs(late.mean() - 0.4) < 0.03 and late.max() - late.min() > 0.1  # ESA: oscillates about 0.4
+    late = np.array(e_refs[int(1.0 / DT) :])
+    assert (
+        abs(late.mean() - 0.4) < 0.03 and late.max() - late.min() > 0.1
+    )  # ESA: oscillates about 0.4
     assert ms.stops == 1 and abs(m_refs[-1] - 0.4) <= 0.1 + 1e-9  # MSMES: stopped, in the band
-    assert len(set(m_refs[-int(1.0 / DT):])) == 1  # ... and no oscillation after the stop
+    assert len(set(m_refs[-int(1.0 / DT) :])) == 1  # ... and no oscillation after the stop
 
 
 def test_registered_with_the_papers_values():
@@ -196,7 +202,15 @@ def test_registered_with_the_papers_values():
         info = controllers.REGISTRY[name]
         assert "Li" in info.paper and info.params is not None
     p = li.MsmesAfsmcParams()
-    assert (p.eta1, p.eta2, p.k, p.y, p.stop_edot, p.stop_time_s, p.restart_edot) == (800, 200, 1, 0.1, 1, 0.1, 10)
+    assert (p.eta1, p.eta2, p.k, p.y, p.stop_edot, p.stop_time_s, p.restart_edot) == (
+        800,
+        200,
+        1,
+        0.1,
+        1,
+        0.1,
+        10,
+    )
     assert p.wheel_radius_m == 0.3 and li.CosrAfsmcParams().slip_ref == 0.2
     c = controllers.make("msmes_afsmc")
     assert c.period_s == 0.005
@@ -211,8 +225,13 @@ def test_li_allocation_of_the_brake_system():
     hydraulics track T and regen fills T - T_hb. Switching back to regen alone drops the
     hydraulics to 0, and while they drain the total exceeds the demand (the paper's rule taken
     literally: T_rb* = T, not T - T_hb)."""
-    bp = make_brakes({"dead_time_ms": 0.0, "pedal": {"apply_rate_bar_per_s": 15000.0},
-                      "regen": {"dead_time_s": 0.02, "time_constant_s": 0.01, "max_torque_nm": 200.0}})
+    bp = make_brakes(
+        {
+            "dead_time_ms": 0.0,
+            "pedal": {"apply_rate_bar_per_s": 15000.0},
+            "regen": {"dead_time_s": 0.02, "time_constant_s": 0.01, "max_torque_nm": 200.0},
+        }
+    )
     b = BrakeSystem(bp, n_wheels=1, dt_s=0.0005)
 
     def hold(torque, seconds):
@@ -223,7 +242,11 @@ def test_li_allocation_of_the_brake_system():
     th, tr, tot = hold(150.0, 0.2)
     assert th == 0.0 and tr == pytest.approx(150.0, abs=0.1)
     th, tr, tot = hold(600.0, 0.2)
-    assert th == pytest.approx(600.0, abs=15.0) and tot == pytest.approx(600.0, abs=1.0) and 0 <= tr <= 200
+    assert (
+        th == pytest.approx(600.0, abs=15.0)
+        and tot == pytest.approx(600.0, abs=1.0)
+        and 0 <= tr <= 200
+    )
     th, tr, tot = hold(150.0, 0.03)
     assert tot > 1.5 * 150.0  # draining hydraulics + regen already at T
 
@@ -267,7 +290,9 @@ def test_table3_distances_within_tolerance(rows, runs):
     for case, theirs in repro.TABLE3.items():
         for ctrl, value in theirs.items():
             ours = _d(runs, case, ctrl)
-            assert abs(ours - value) / value <= TOLERANCE, f"{case} {ctrl}: ours {ours:.2f} m vs Li {value} m"
+            assert abs(ours - value) / value <= TOLERANCE, (
+                f"{case} {ctrl}: ours {ours:.2f} m vs Li {value} m"
+            )
 
 
 def test_defined_road_qualitative(rows, runs):
@@ -279,8 +304,8 @@ def test_defined_road_qualitative(rows, runs):
     assert ms < 0.9 * cosr  # Li: 13.2 % shorter
     assert ms <= locked and cosr <= locked
     # ideal bounds: v0^2 / (2 g mu) at the peak (0.6) and at slip 0.2 (0.48), g = 9.81 (the plant's)
-    assert ms >= 30.0 ** 2 / (2 * 9.81 * 0.6)
-    assert cosr == pytest.approx(30.0 ** 2 / (2 * 9.81 * 0.48), rel=0.02)
+    assert ms >= 30.0**2 / (2 * 9.81 * 0.6)
+    assert cosr == pytest.approx(30.0**2 / (2 * 9.81 * 0.48), rel=0.02)
     esa = _d(runs, "li2020_defined_road", "esa_afsmc")
     assert esa < 0.9 * cosr
 
@@ -306,7 +331,9 @@ def test_changing_road_qualitative(runs):
     ms = _d(runs, "li2020_changing_road", "msmes_afsmc")
     cosr = _d(runs, "li2020_changing_road", "cosr_afsmc")
     imp = (cosr - ms) / cosr
-    imp_defined = 1 - _d(runs, "li2020_defined_road", "msmes_afsmc") / _d(runs, "li2020_defined_road", "cosr_afsmc")
+    imp_defined = 1 - _d(runs, "li2020_defined_road", "msmes_afsmc") / _d(
+        runs, "li2020_defined_road", "cosr_afsmc"
+    )
     assert 0.0 < imp < imp_defined
     run = runs[("li2020_changing_road", "msmes_afsmc")]
     after = run.internals["slip_ref"][run.t_s > 4.8]
@@ -320,15 +347,21 @@ def test_wet_cobble_msmes_close_to_cosr(runs):
     assert abs(ms - cosr) / cosr < 0.03
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "Not reproduced: on wet cobble our MSMES-AFSMC stops ~1.7 % LONGER than COSR-AFSMC (Li: 2.5 % "
-    "shorter). Eq. (7) with Li's Table 2 constants peaks at slip 0.14 with mu 0.380, and mu(0.2) = "
-    "0.376: tracking the true peak can gain at most 1.1 % over COSR in steady state, less than Li's "
-    "2.5 %. Our COSR is within 0.7 % of its steady-state distance (Li's is 4.4 % above it), and the "
-    "seeking costs more than the 1.1 % it can win (the ESA limit cycle spans +-0.1 slip; the MSMES "
-    "stops at an edge of it, ~0.1 below the peak)."))
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "Not reproduced: on wet cobble our MSMES-AFSMC stops ~1.7 % LONGER than COSR-AFSMC (Li: 2.5 % "
+        "shorter). Eq. (7) with Li's Table 2 constants peaks at slip 0.14 with mu 0.380, and mu(0.2) = "
+        "0.376: tracking the true peak can gain at most 1.1 % over COSR in steady state, less than Li's "
+        "2.5 %. Our COSR is within 0.7 % of its steady-state distance (Li's is 4.4 % above it), and the "
+        "seeking costs more than the 1.1 % it can win (the ESA limit cycle spans +-0.1 slip; the MSMES "
+        "stops at an edge of it, ~0.1 below the peak)."
+    ),
+)
 def test_wet_cobble_msmes_shorter_than_cosr(runs):
-    assert _d(runs, "li2020_wet_cobble", "msmes_afsmc") < _d(runs, "li2020_wet_cobble", "cosr_afsmc")
+    assert _d(runs, "li2020_wet_cobble", "msmes_afsmc") < _d(
+        runs, "li2020_wet_cobble", "cosr_afsmc"
+    )
 
 
 def test_wet_cobble_peak_facts():
@@ -346,13 +379,21 @@ def test_regen_limit_straddled_by_the_demand_spikes_the_torque():
     T_rmax = 200 N m (the scenario files) it stays blended."""
     out = {}
     for tmax in (200.0, 400.0):
-        run = repro.run_case("li2020_wet_cobble", "esa_afsmc",
-                             brakes={"regen": {"dead_time_s": 0.02, "time_constant_s": 0.01, "max_torque_nm": tmax}})
+        run = repro.run_case(
+            "li2020_wet_cobble",
+            "esa_afsmc",
+            brakes={"regen": {"dead_time_s": 0.02, "time_constant_s": 0.01, "max_torque_nm": tmax}},
+        )
         sig = run.result.signals
         torque = np.interp(run.t_s, sig["t_s"], sig["torque_nm"][:, 0])
         speed = np.interp(run.t_s, sig["t_s"], sig["speed_mps"])
         m = (run.t_s > 0.3) & (speed > 2.0)
-        out[tmax] = (float(np.sqrt(np.mean((torque - run.internals["u_nm"])[m] ** 2))), run.distance_m)
-    print(f"\nwet cobble ESA-AFSMC, rms(total torque - demand): T_rmax 200: {out[200.0][0]:.0f} N m "
-          f"({out[200.0][1]:.1f} m), T_rmax 400: {out[400.0][0]:.0f} N m ({out[400.0][1]:.1f} m)")
+        out[tmax] = (
+            float(np.sqrt(np.mean((torque - run.internals["u_nm"])[m] ** 2))),
+            run.distance_m,
+        )
+    print(
+        f"\nwet cobble ESA-AFSMC, rms(total torque - demand): T_rmax 200: {out[200.0][0]:.0f} N m "
+        f"({out[200.0][1]:.1f} m), T_rmax 400: {out[400.0][0]:.0f} N m ({out[400.0][1]:.1f} m)"
+    )
     assert out[400.0][0] > 3 * out[200.0][0]

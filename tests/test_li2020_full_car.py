@@ -10,10 +10,15 @@ import math
 
 import pytest
 
-from abs_mj import controllers
-from abs_mj import scenarios
+from abs_mj import controllers, scenarios
+from abs_mj.controllers.li2020 import (
+    AFSMC_CENTRES,
+    Afsmc,
+    AfsmcParams,
+    CosrAfsmcParams,
+    MsmesAfsmcParams,
+)
 from abs_mj.sim import Simulation
-from abs_mj.controllers.li2020 import AFSMC_CENTRES, Afsmc, AfsmcParams, CosrAfsmcParams, MsmesAfsmcParams
 
 LI = ("msmes_afsmc", "esa_afsmc", "cosr_afsmc")
 HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")
@@ -83,7 +88,10 @@ def test_split_mu_does_not_spin(runs, name):
 @pytest.mark.parametrize("name", LI)
 @pytest.mark.parametrize("scenario", HOMOGENEOUS)
 def test_shorter_than_locked_wheels(runs, locked_wheels, scenario, name):
-    assert runs[(scenario, name)].metrics["stopping_distance_m"] < locked_wheels[scenario].metrics["stopping_distance_m"]
+    assert (
+        runs[(scenario, name)].metrics["stopping_distance_m"]
+        < locked_wheels[scenario].metrics["stopping_distance_m"]
+    )
 
 
 def test_full_car_preset_leaves_the_paper_values_alone():
@@ -93,9 +101,14 @@ def test_full_car_preset_leaves_the_paper_values_alone():
     assert paper == MsmesAfsmcParams()
     assert not paper.anti_windup and not paper.speed_scaled_error and paper.eta1 == 800.0
     full = controllers.make("msmes_afsmc", preset="full_car").params
-    assert full.anti_windup and full.speed_scaled_error and full.unscaled_release and full.eta2 == 0.0
+    assert (
+        full.anti_windup and full.speed_scaled_error and full.unscaled_release and full.eta2 == 0.0
+    )
     assert not paper.unscaled_release
-    assert controllers.make("cosr_afsmc", preset="full_car").params.slip_ref != CosrAfsmcParams().slip_ref
+    assert (
+        controllers.make("cosr_afsmc", preset="full_car").params.slip_ref
+        != CosrAfsmcParams().slip_ref
+    )
 
 
 def test_anti_windup_bounds_the_sliding_variable():

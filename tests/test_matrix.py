@@ -8,9 +8,17 @@ from abs_mj import matrix
 
 
 def _row(scenario, controller, *, dist=50.0, lock=0.0, error="", yaw=1.0):
-    return {"scenario": scenario, "controller": controller, "stopping_distance_m": dist,
-            "max_abs_yaw_rate_dps": yaw, "lock_fl_s": lock, "lock_fr_s": 0.0, "lock_rl_s": 0.0,
-            "lock_rr_s": 0.0, "error": error}
+    return {
+        "scenario": scenario,
+        "controller": controller,
+        "stopping_distance_m": dist,
+        "max_abs_yaw_rate_dps": yaw,
+        "lock_fl_s": lock,
+        "lock_fr_s": 0.0,
+        "lock_rl_s": 0.0,
+        "lock_rr_s": 0.0,
+        "error": error,
+    }
 
 
 def test_criterion_flags_locks_failures_and_no_stops_on_homogeneous_surfaces_only():
@@ -28,9 +36,11 @@ def test_criterion_flags_locks_failures_and_no_stops_on_homogeneous_surfaces_onl
 
 
 def test_markdown_cells():
-    rows = [_row("stop_100_dry_asphalt_abs", "a", dist=42.06, lock=0.0, yaw=0.04),
-            _row("split_mu_100_abs", "a", dist=math.nan, lock=3.0, yaw=120.0),
-            _row("stop_100_dry_asphalt_abs", "b", error="boom")]
+    rows = [
+        _row("stop_100_dry_asphalt_abs", "a", dist=42.06, lock=0.0, yaw=0.04),
+        _row("split_mu_100_abs", "a", dist=math.nan, lock=3.0, yaw=120.0),
+        _row("stop_100_dry_asphalt_abs", "b", error="boom"),
+    ]
     text = matrix.markdown(rows)
     assert "| `a` | 42.1 / 0.00 / 0.0 | no stop / 3.00 / 120.0 |" in text
     assert "| `b` | error | - |" in text

@@ -16,14 +16,27 @@ import pytest
 
 from abs_mj import controllers
 from abs_mj.brakes import QuantisedTorqueActuator
-from abs_mj.interfaces import TorqueDemand
-from abs_mj.errors import ParameterError
 from abs_mj.controllers.base import WheelMeasurement
-from abs_mj.controllers.mauer1995 import (CENTRES, CLASSES, RULES, DecisionLogic, FuzzyMauer, FuzzyMauerParams,
-                                   FuzzyRuleBase, MauerPi, MauerPiParams, RoadState, SlipPredictor, centroid,
-                                   membership, quantise_torque)
-from abs_mj.scenarios.papers import mauer1995 as repro
+from abs_mj.controllers.mauer1995 import (
+    CENTRES,
+    CLASSES,
+    RULES,
+    DecisionLogic,
+    FuzzyMauer,
+    FuzzyMauerParams,
+    FuzzyRuleBase,
+    MauerPi,
+    MauerPiParams,
+    RoadState,
+    SlipPredictor,
+    centroid,
+    membership,
+    quantise_torque,
+)
+from abs_mj.errors import ParameterError
+from abs_mj.interfaces import TorqueDemand
 from abs_mj.scenarios.papers import format_rows
+from abs_mj.scenarios.papers import mauer1995 as repro
 
 # ---------------------------------------------------------------------------------------------
 # Membership classes (sec. IV, Fig. 6)
@@ -58,8 +71,16 @@ APPENDIX = {
     # name: (state, {(variable, class, negated)}, consequent) -- read off the appendix text
     "DRY1": ("DRY", {("GLPRED", "VLARGE", True)}, "LARGE"),
     "DRY2": ("DRY", {("GLISS", "LARGE", False), ("COUPLE", "LARGE", False)}, "MEDIUM"),
-    "DRY3": ("DRY", {("GLISS", "SMALL", False), ("COUPLE", "LARGE", False), ("GLPRED", "VLARGE", True)}, "LARGE"),
-    "DRY4": ("DRY", {("GLISS", "MEDIUM", False), ("GLPRED", "VLARGE", True), ("COUPLE", "LARGE", False)}, "LARGE"),
+    "DRY3": (
+        "DRY",
+        {("GLISS", "SMALL", False), ("COUPLE", "LARGE", False), ("GLPRED", "VLARGE", True)},
+        "LARGE",
+    ),
+    "DRY4": (
+        "DRY",
+        {("GLISS", "MEDIUM", False), ("GLPRED", "VLARGE", True), ("COUPLE", "LARGE", False)},
+        "LARGE",
+    ),
     "ICE7": ("ICE", {("GLISS", "ZS", False), ("COUPLE", "ZS", False)}, "ZS"),
     "ICE5": ("ICE", {("GLISS", "ZERO", False)}, "SMALL"),
     "ICE8": ("ICE", {("GLISS", "SMALL", False)}, "ZERO"),
@@ -100,7 +121,7 @@ def test_only_the_active_state_rules_fire():
 
 
 def test_control_surfaces_match_the_papers_descriptions():
-    D, I, W = RoadState.DRY, RoadState.ICE, RoadState.WET
+    D, I, W = RoadState.DRY, RoadState.ICE, RoadState.WET  # noqa: E741  (the paper's letters)
     # Fig. 7/8: maximum at low slip; "dips to 7.5" where DRY2 joins near 8 % slip at high torque;
     # "above 10 % slippage the controller output is zero" (0.59 of 10 quantises to 0 N m); large
     # predicted slip "reduces the output signal further to below three"
@@ -110,7 +131,10 @@ def test_control_surfaces_match_the_papers_descriptions():
     assert _out(5.0, 10.0, 8.33, D) < 3.0
     # Fig. 9: "increasing the fuzzy output to a value up to four as the slip ratio decreases"
     assert _out(0.0, 0.0, 2.0, I) == pytest.approx(4.0)
-    assert max(_out(g, g, c, I) for g in np.linspace(0, 10, 41) for c in (0, 1, 2, 3, 5, 8)) <= 4.0 + 1e-9
+    assert (
+        max(_out(g, g, c, I) for g in np.linspace(0, 10, 41) for c in (0, 1, 2, 3, 5, 8))
+        <= 4.0 + 1e-9
+    )
     # "reductions to 10 % of maximum torque as the slip ratio increases to 4 % or above"
     assert all(_out(g, g, 2.0, I) <= 1.0 for g in np.linspace(4.0, 15.0, 23))
     # the flat region (slip 2-5 %, torque 0-3): a torque "appropriate for ice", around one
@@ -129,7 +153,9 @@ def test_control_surfaces_match_the_papers_descriptions():
 def test_centroid():
     for c in ("ZS", "SMALL", "MEDIUM", "LARGE"):
         assert centroid([(c, 1.0)]) == pytest.approx(CENTRES[c], abs=1e-9)
-        assert centroid([(c, 0.3)]) == pytest.approx(CENTRES[c], abs=1e-9)  # clipping keeps symmetry
+        assert centroid([(c, 0.3)]) == pytest.approx(
+            CENTRES[c], abs=1e-9
+        )  # clipping keeps symmetry
     # the ZERO half-class on 0..10: 1 - 4 / pi^2 analytically (grid of 0.01: within 0.005)
     assert centroid([("ZERO", 1.0)]) == pytest.approx(1.0 - 4.0 / math.pi**2, abs=0.005)
     assert centroid([("MEDIUM", 1.0), ("LARGE", 1.0)]) == pytest.approx(7.0)
@@ -151,7 +177,9 @@ def test_blockage_is_detected_at_the_state_limit():
     for state, limit in ((RoadState.DRY, 0.14), (RoadState.WET, 0.10), (RoadState.ICE, 0.08)):
         lg = _logic(state)
         assert lg.step(slip=limit - 0.001, slip_pred=0.5, couple=8.0) == state
-        assert lg.step(slip=limit + 0.001, slip_pred=limit + 0.001, couple=8.0) == RoadState.BLOCKAGE
+        assert (
+            lg.step(slip=limit + 0.001, slip_pred=limit + 0.001, couple=8.0) == RoadState.BLOCKAGE
+        )
     # a wheel already recovering (prediction below the limit) is not declared blocked again
     lg = _logic(RoadState.ICE)
     assert lg.step(slip=0.12, slip_pred=0.03, couple=0.0) == RoadState.ICE
@@ -208,7 +236,10 @@ def test_ice_to_wet_and_wet_to_dry():
 def test_dry_leaves_only_through_blockage():
     lg = _logic(RoadState.DRY)
     for slip in np.linspace(0.0, 0.139, 200):
-        assert lg.step(slip=float(slip), slip_pred=float(slip), couple=8.33, applied=8.33) == RoadState.DRY
+        assert (
+            lg.step(slip=float(slip), slip_pred=float(slip), couple=8.33, applied=8.33)
+            == RoadState.DRY
+        )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -223,7 +254,10 @@ def test_seven_level_quantisation():
     assert quantise_torque(1374.0) == 1250.0 and quantise_torque(1e6) == 1500.0
     assert quantise_torque(-5.0) == 0.0 and quantise_torque(float("nan")) == 0.0
     # the fuzzy output scale: LARGE = 8 of 10 -> 1200 N m -> 1250 N m; SMALL = 4 -> 600 -> 500
-    assert quantise_torque(8.0 / 10.0 * 1500.0) == 1250.0 and quantise_torque(4.0 / 10.0 * 1500.0) == 500.0
+    assert (
+        quantise_torque(8.0 / 10.0 * 1500.0) == 1250.0
+        and quantise_torque(4.0 / 10.0 * 1500.0) == 500.0
+    )
     # the same rule as the project's quantising actuator, so it passes our levels unchanged
     act = QuantisedTorqueActuator(dt_s=0.0005)
     for t in np.linspace(0.0, 1600.0, 161):
@@ -277,17 +311,33 @@ def test_prediction_recovers_before_the_slip_does():
 
 
 def _meas(t: float, v: float, omega: float, torque_pa: float = 0.0) -> WheelMeasurement:
-    return WheelMeasurement(t_s=t, wheel="fl", wheel_speed_radps=omega, wheel_radius_m=0.30, reference_speed_mps=v,
-                            longitudinal_accel_mps2=-9.0, master_pressure_pa=150e5, vehicle_speed_mps=v,
-                            wheel_pressure_pa=torque_pa)
+    return WheelMeasurement(
+        t_s=t,
+        wheel="fl",
+        wheel_speed_radps=omega,
+        wheel_radius_m=0.30,
+        reference_speed_mps=v,
+        longitudinal_accel_mps2=-9.0,
+        master_pressure_pa=150e5,
+        vehicle_speed_mps=v,
+        wheel_pressure_pa=torque_pa,
+    )
 
 
 def test_registered_with_the_papers_defaults():
     info = controllers.REGISTRY["fuzzy_mauer"]
     assert "Mauer 1995" in info.paper and info.params is FuzzyMauerParams
     p = FuzzyMauerParams()
-    assert (p.period_s, p.max_torque_nm, p.levels, p.average_samples, p.transition_samples,
-            p.prediction_horizon_s, p.blockage_slip_dry, p.slip_input_max) == (0.005, 1500.0, 7, 9, 9, 0.035, 0.14, 0.15)
+    assert (
+        p.period_s,
+        p.max_torque_nm,
+        p.levels,
+        p.average_samples,
+        p.transition_samples,
+        p.prediction_horizon_s,
+        p.blockage_slip_dry,
+        p.slip_input_max,
+    ) == (0.005, 1500.0, 7, 9, 9, 0.035, 0.14, 0.15)
     assert "mauer_pi" in controllers.REGISTRY
     c = controllers.make("fuzzy_mauer", params={"noise_amplitude": 0.02, "noise_seed": 4})
     assert isinstance(c, FuzzyMauer) and c.period_s == 0.005
@@ -307,7 +357,9 @@ def test_fuzzy_commands_seven_levels_and_starts_on_the_dry_rules():
     assert isinstance(cmd, TorqueDemand) and cmd.torque_nm == 1250.0  # DRY1: LARGE at zero slip
     for k in range(1, 400):
         slip = 0.3 * (1 + math.sin(k / 7.0)) / 2
-        cmd = c.step(_meas(k * 0.005, 30.0, 100.0 * (1 - slip), torque_pa=cmd.torque_nm / 24.2 * 1e5))
+        cmd = c.step(
+            _meas(k * 0.005, 30.0, 100.0 * (1 - slip), torque_pa=cmd.torque_nm / 24.2 * 1e5)
+        )
         outs.add(cmd.torque_nm)
         assert set(c.internals()) >= {"road_state", "slip_pred", "fuzzy_out", "torque_cmd_nm"}
     assert outs <= {0.0, 250.0, 500.0, 750.0, 1000.0, 1250.0, 1500.0}
@@ -324,6 +376,7 @@ def test_measurement_noise_is_seeded_and_bounded():
             i = c.internals()
             out.append(i["slip_measured"] - i["slip_true"])
         return out
+
     a, b = noise(1), noise(1)
     assert a == b  # deterministic
     assert a != noise(2)
@@ -340,12 +393,16 @@ def test_measurement_noise_is_seeded_and_bounded():
 def test_mauer_pi_law():
     c = MauerPi(MauerPiParams(kp_nm=4000.0, ti_s=0.1, adapt_radius=False))
     c.reset()
-    cmd = c.step(_meas(0.0, 30.0, 100.0 * (1 - 0.08)))  # at the reference: the integrator's full torque
+    cmd = c.step(
+        _meas(0.0, 30.0, 100.0 * (1 - 0.08))
+    )  # at the reference: the integrator's full torque
     assert cmd.torque_nm == pytest.approx(1500.0)
     cmd = c.step(_meas(0.005, 30.0, 100.0 * (1 - 0.18)))  # 10 % too much slip
     assert cmd.torque_nm == pytest.approx(1500.0 - 4000.0 * 0.005 / 0.1 * 0.1 - 4000.0 * 0.1)
     for k in range(200):
-        cmd = c.step(_meas(0.01 + k * 0.005, 30.0, 10.0))  # locked: output and integrator clamp at 0
+        cmd = c.step(
+            _meas(0.01 + k * 0.005, 30.0, 10.0)
+        )  # locked: output and integrator clamp at 0
     assert cmd.torque_nm == 0.0 and c.integral_nm == 0.0
 
 
@@ -368,18 +425,54 @@ def runs() -> dict[str, dict]:
 def test_print_table(runs):
     r = runs
     rows = [
-        {"case": "(b) fuzzy_mauer, rough, ice 14-26 m", "quantity": "stopping distance", "ours": r["b_fuzzy"]["stop_m"],
-         "theirs": repro.PAPER_FUZZY_STOP_M, "unit": "m", "note": "Fig. 17"},
-        {"case": f"(b) PI ({repro.pi_controller_name()})", "quantity": "stopping distance", "ours": r["b_pi"]["stop_m"],
-         "theirs": repro.PAPER_PI_STOP_M, "unit": "m", "note": "Fig. 16"},
-        {"case": "(b) PI (mauer_pi)", "quantity": "stopping distance", "ours": r["b_mauer_pi"]["stop_m"],
-         "theirs": repro.PAPER_PI_STOP_M, "unit": "m", "note": "ours, smooth-road tuned"},
-        {"case": "(a) fuzzy_mauer, smooth", "quantity": "max slip on ice", "ours": r["a"]["ice_slip_max"],
-         "theirs": repro.PAPER_ICE_SLIP_MAX, "unit": "-", "note": "Fig. 12"},
-        {"case": "(b) fuzzy_mauer, rough", "quantity": "max slip on ice", "ours": r["b_fuzzy"]["ice_slip_max"],
-         "theirs": repro.PAPER_ICE_SLIP_MAX, "unit": "-", "note": "Fig. 13"},
-        {"case": "(c) fuzzy_mauer, rough + 2 % noise", "quantity": "stopping distance", "ours": r["c"]["stop_m"],
-         "theirs": None, "unit": "m", "note": "Fig. 15"},
+        {
+            "case": "(b) fuzzy_mauer, rough, ice 14-26 m",
+            "quantity": "stopping distance",
+            "ours": r["b_fuzzy"]["stop_m"],
+            "theirs": repro.PAPER_FUZZY_STOP_M,
+            "unit": "m",
+            "note": "Fig. 17",
+        },
+        {
+            "case": f"(b) PI ({repro.pi_controller_name()})",
+            "quantity": "stopping distance",
+            "ours": r["b_pi"]["stop_m"],
+            "theirs": repro.PAPER_PI_STOP_M,
+            "unit": "m",
+            "note": "Fig. 16",
+        },
+        {
+            "case": "(b) PI (mauer_pi)",
+            "quantity": "stopping distance",
+            "ours": r["b_mauer_pi"]["stop_m"],
+            "theirs": repro.PAPER_PI_STOP_M,
+            "unit": "m",
+            "note": "ours, smooth-road tuned",
+        },
+        {
+            "case": "(a) fuzzy_mauer, smooth",
+            "quantity": "max slip on ice",
+            "ours": r["a"]["ice_slip_max"],
+            "theirs": repro.PAPER_ICE_SLIP_MAX,
+            "unit": "-",
+            "note": "Fig. 12",
+        },
+        {
+            "case": "(b) fuzzy_mauer, rough",
+            "quantity": "max slip on ice",
+            "ours": r["b_fuzzy"]["ice_slip_max"],
+            "theirs": repro.PAPER_ICE_SLIP_MAX,
+            "unit": "-",
+            "note": "Fig. 13",
+        },
+        {
+            "case": "(c) fuzzy_mauer, rough + 2 % noise",
+            "quantity": "stopping distance",
+            "ours": r["c"]["stop_m"],
+            "theirs": None,
+            "unit": "m",
+            "note": "Fig. 15",
+        },
     ]
     print("\n" + format_rows(rows))
     for v in r.values():
@@ -409,35 +502,47 @@ def test_pi_stopping_distance_agrees_with_fig16(runs):
     assert abs(ours - repro.PAPER_PI_STOP_M) <= repro.STOP_TOLERANCE * repro.PAPER_PI_STOP_M, ours
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "NOT REPRODUCED since the plant fix of Mauer's load transfer (the transferred load's mass is now "
-    "decelerated too, so the quarter car cannot brake above mu g) and the wheel now running in one "
-    "ISO 8608 track (not the mean of two): our smooth-road-tuned mauer_pi stops in 70.0 m vs 61 m "
-    "(+15 %; before the fix 57 m). pi_slip, the registered PI, is within 10 % (64.2 m)."))
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "NOT REPRODUCED since the plant fix of Mauer's load transfer (the transferred load's mass is now "
+        "decelerated too, so the quarter car cannot brake above mu g) and the wheel now running in one "
+        "ISO 8608 track (not the mean of two): our smooth-road-tuned mauer_pi stops in 70.0 m vs 61 m "
+        "(+15 %; before the fix 57 m). pi_slip, the registered PI, is within 10 % (64.2 m)."
+    ),
+)
 def test_mauer_pi_stopping_distance_agrees_with_fig16(runs):
     ours = runs["b_mauer_pi"]["stop_m"]
     assert abs(ours - repro.PAPER_PI_STOP_M) <= repro.STOP_TOLERANCE * repro.PAPER_PI_STOP_M, ours
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "NOT REPRODUCED: fuzzy_mauer stops in ~86 m on the rough road vs Mauer's 54 m (+59 %; 71 m before "
-    "the load-transfer mass fix and the one-track road). "
-    "Why (scenarios/papers/mauer1995.py sensitivity rows): the 'quantised' actuator steps the "
-    "torque instantly, so each 0 <-> 1250 N m step throws the measured slip by 5-10 % and the "
-    "rough road's load dips trip blockage -> ice-state probing cycles (with a 22 ms first-order "
-    "servo, Mauer's 'servoamplifier and brake modeled as continuous elements': 61 m); the rule "
-    "base caps the output at LARGE = 1250 N m; on class B roads: 57 m; below ~6 m/s the measured "
-    "slip is dominated by the wheel carrier's fore-aft oscillation and the ice state never ends."))
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "NOT REPRODUCED: fuzzy_mauer stops in ~86 m on the rough road vs Mauer's 54 m (+59 %; 71 m before "
+        "the load-transfer mass fix and the one-track road). "
+        "Why (scenarios/papers/mauer1995.py sensitivity rows): the 'quantised' actuator steps the "
+        "torque instantly, so each 0 <-> 1250 N m step throws the measured slip by 5-10 % and the "
+        "rough road's load dips trip blockage -> ice-state probing cycles (with a 22 ms first-order "
+        "servo, Mauer's 'servoamplifier and brake modeled as continuous elements': 61 m); the rule "
+        "base caps the output at LARGE = 1250 N m; on class B roads: 57 m; below ~6 m/s the measured "
+        "slip is dominated by the wheel carrier's fore-aft oscillation and the ice state never ends."
+    ),
+)
 def test_fuzzy_stopping_distance_agrees_with_fig17(runs):
     ours = runs["b_fuzzy"]["stop_m"]
     assert abs(ours - repro.PAPER_FUZZY_STOP_M) <= repro.STOP_TOLERANCE * repro.PAPER_FUZZY_STOP_M
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "NOT REPRODUCED: Mauer's PI stops 7 m longer than his fuzzy controller (61 vs 54 m); here the PI "
-    "(pi_slip in Mauer's set-up: 64 m; our mauer_pi: 70 m) stops ~15-20 m shorter than fuzzy_mauer "
-    "(86 m). It holds in no sensitivity case (servo, class B road, dry peak 0.9); only PI tunings "
-    "more cautious than ours (Kp <= 1000 N m, Ti >= 0.1 s: 68-85 m on the smooth road) would lose."))
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "NOT REPRODUCED: Mauer's PI stops 7 m longer than his fuzzy controller (61 vs 54 m); here the PI "
+        "(pi_slip in Mauer's set-up: 64 m; our mauer_pi: 70 m) stops ~15-20 m shorter than fuzzy_mauer "
+        "(86 m). It holds in no sensitivity case (servo, class B road, dry peak 0.9); only PI tunings "
+        "more cautious than ours (Kp <= 1000 N m, Ti >= 0.1 s: 68-85 m on the smooth road) would lose."
+    ),
+)
 def test_fuzzy_stops_shorter_than_pi(runs):
     assert runs["b_fuzzy"]["stop_m"] < runs["b_pi"]["stop_m"]
 

@@ -10,6 +10,7 @@ import math
 import pytest
 
 from abs_mj import scenarios
+
 CONTROLLERS = ("fuzzy_mauer", "mauer_pi")
 HOMOGENEOUS = ("stop_100_dry_asphalt_abs", "stop_100_wet_asphalt_abs", "stop_100_snow_abs")
 SCENARIOS = (*HOMOGENEOUS, "mu_jump_high_to_low", "mu_jump_low_to_high", "split_mu_100_abs")
@@ -34,7 +35,11 @@ def test_stops_on_every_scenario_without_error(runs, name):
         d = res.metrics["stopping_distance_m"]
         assert math.isfinite(d), (name, sc)
         # the locked-wheel 'none' row of docs/matrix.csv stops in 52-279 m (split mu: never)
-        assert d < {"stop_100_snow_abs": 280.0, "mu_jump_high_to_low": 140.0}.get(sc, 100.0), (name, sc, d)
+        assert d < {"stop_100_snow_abs": 280.0, "mu_jump_high_to_low": 140.0}.get(sc, 100.0), (
+            name,
+            sc,
+            d,
+        )
 
 
 @pytest.mark.parametrize("name", CONTROLLERS)
@@ -60,11 +65,14 @@ def test_no_lock_above_15kmh_at_50_and_130_kmh(speed_runs, name):
 @pytest.mark.parametrize("name", CONTROLLERS)
 def test_split_mu_does_not_spin(runs, name):
     m = runs[name, "split_mu_100_abs"].metrics
-    assert m["max_abs_yaw_rate_dps"] < 30.0, m["max_abs_yaw_rate_dps"]  # today's paper values: 100-118
+    assert m["max_abs_yaw_rate_dps"] < 30.0, m[
+        "max_abs_yaw_rate_dps"
+    ]  # today's paper values: 100-118
 
 
 def test_the_preset_resolves_on_the_car_only():
     from abs_mj.sim import make_controllers
+
     car = scenarios.load("stop_100_snow_abs").replace(controller={"name": "mauer_pi"})
     cs, co = make_controllers(car.config, n_wheels=4)
     assert cs[0].params.kp_nm == 1000.0 and co is not None

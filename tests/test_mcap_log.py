@@ -43,10 +43,15 @@ class FramedControl(DirectControl):
         out = super().step(k=k, t_s=t_s, sense=sense)
         if out is not None:
             snap = sense()
-            kmh = [min(0xFFFF, int(round(abs(w) * snap.nominal_radius_m * 3.6 / 0.01))) for w in snap.wheel_speed_radps]
+            kmh = [
+                min(0xFFFF, int(round(abs(w) * snap.nominal_radius_m * 3.6 / 0.01)))
+                for w in snap.wheel_speed_radps
+            ]
             kmh += [0] * (4 - len(kmh))
-            frames = [(WHEEL_SPEED_ID, struct.pack("<4H", *kmh), "rx"),
-                      (COMMAND_ID, bytes([len(self.sent) % 256, 0, 0, 0]), "tx")]
+            frames = [
+                (WHEEL_SPEED_ID, struct.pack("<4H", *kmh), "rx"),
+                (COMMAND_ID, bytes([len(self.sent) % 256, 0, 0, 0]), "tx"),
+            ]
             for fid, data, direction in frames:
                 self.sent.append((t_s, fid, data, direction))
                 for fn in self.frame_listeners:
@@ -60,8 +65,9 @@ def _framed_run(path: Path, name: str = "split_mu_100", max_time_s: float = 1.0)
     dt = sc.config["sim"]["physics_dt_s"]
     probe = Simulation(sc)
     cs = [registry.make(ctrl["name"], params=ctrl["params"]) for _ in probe.wheels]
-    path_obj = FramedControl(controllers=cs, coordinator=None,
-                             steps_per_sample=[int(round(c.period_s / dt)) for c in cs])
+    path_obj = FramedControl(
+        controllers=cs, coordinator=None, steps_per_sample=[int(round(c.period_s / dt)) for c in cs]
+    )
     logger = McapLogger(path)
     sim = Simulation(sc, control_path=path_obj, observers=[logger])
     result = sim.run()
@@ -89,6 +95,7 @@ def _mcap_messages(path: Path):
 
 # -- read back with the mcap library ------------------------------------------------------------------
 
+
 def test_read_back_with_mcap_library(framed):
     path, result, control, logger = framed
     summary, msgs, meta, att, header = _mcap_messages(path)
@@ -104,7 +111,7 @@ def test_read_back_with_mcap_library(framed):
     assert summary.statistics.message_count == len(msgs)
     assert summary.statistics.chunk_count >= 2  # chunked
     by_topic: dict[str, list] = {}
-    for schema, channel, message in msgs:
+    for _schema, channel, message in msgs:
         assert isinstance(message.log_time, int) and message.log_time == message.publish_time
         by_topic.setdefault(channel.topic, []).append((message.log_time, json.loads(message.data)))
     # /vehicle and /wheels: one message per recorded row, sim time as log time, values exact
@@ -119,7 +126,17 @@ def test_read_back_with_mcap_library(framed):
     whl = by_topic["/wheels"]
     j = len(whl) // 2
     for wi, w in enumerate(result.wheels):
-        for k in ("omega_radps", "slip_x", "slip_y", "fx_n", "fy_n", "fz_n", "mu_used", "pressure_pa", "torque_nm"):
+        for k in (
+            "omega_radps",
+            "slip_x",
+            "slip_y",
+            "fx_n",
+            "fy_n",
+            "fz_n",
+            "mu_used",
+            "pressure_pa",
+            "torque_nm",
+        ):
             assert whl[j][1][w][k] == sig[k][j, wi]
         assert whl[j][1][w]["valve_mode"] in (-1, 0, 1)
         assert whl[j][1][w]["locked"] in (0, 1)
@@ -136,8 +153,10 @@ def test_read_back_with_mcap_library(framed):
     # events, metrics, controller steps
     names = [m["name"] for _, m in by_topic["/events"]]
     assert names[0] == "brake_onset" and "max_time" in names and "lock_start" in names
-    assert [e[1] for e in result.events] == [m["name"] for _, m in by_topic["/events"] if not m["derived"]]
-    (t_end, met), = by_topic["/metrics"]
+    assert [e[1] for e in result.events] == [
+        m["name"] for _, m in by_topic["/events"] if not m["derived"]
+    ]
+    ((t_end, met),) = by_topic["/metrics"]
     assert met["metrics"]["sim_time_s"] == result.metrics["sim_time_s"]
     assert met["metrics"]["lock_time_above_15kmh_s"] == result.metrics["lock_time_above_15kmh_s"]
     assert by_topic["/controller"] and set(result.wheels) <= set(by_topic["/controller"][0][1])
@@ -149,6 +168,7 @@ def test_read_back_with_mcap_library(framed):
     assert meta["abs_mj.result"]["complete"] == "true"
     stored = json.loads(att["scenario.json"].data)
     from abs_mj.scenario import Scenario
+
     again = Scenario.from_mapping(stored)
     assert again.config == result.scenario.config
     assert att["model.xml"].data.lstrip().startswith(b"<") and b"chassis" in att["model.xml"].data
@@ -168,6 +188,7 @@ def test_read_run_matches_result(framed):
 
 
 # -- Foxglove conventions ---------------------------------------------------------------------------------
+
 
 def _check(schema: dict, value, where: str, counts: dict) -> None:
     """A small JSON Schema check (the subset used by Foxglove's schemas and ours): type, properties,
@@ -218,7 +239,13 @@ def _check(schema: dict, value, where: str, counts: dict) -> None:
 
 
 FOXGLOVE_FIELDS = {
-    "foxglove.FrameTransform": {"timestamp", "parent_frame_id", "child_frame_id", "translation", "rotation"},
+    "foxglove.FrameTransform": {
+        "timestamp",
+        "parent_frame_id",
+        "child_frame_id",
+        "translation",
+        "rotation",
+    },
     "foxglove.FrameTransforms": {"transforms"},
     "foxglove.SceneUpdate": {"deletions", "entities"},
     "foxglove.Log": {"timestamp", "level", "message", "name", "file", "line"},
@@ -234,9 +261,21 @@ def test_foxglove_conventions(framed):
         assert name in schemas, name
         assert fields <= set(schemas[name]["properties"]), name
         assert fields == set(schemas[name]["required"]), name
-    assert set(schemas["foxglove.FrameTransform"]["properties"]["timestamp"]["properties"]) == {"sec", "nsec"}
-    assert set(schemas["foxglove.FrameTransform"]["properties"]["translation"]["properties"]) == {"x", "y", "z"}
-    assert set(schemas["foxglove.FrameTransform"]["properties"]["rotation"]["properties"]) == {"x", "y", "z", "w"}
+    assert set(schemas["foxglove.FrameTransform"]["properties"]["timestamp"]["properties"]) == {
+        "sec",
+        "nsec",
+    }
+    assert set(schemas["foxglove.FrameTransform"]["properties"]["translation"]["properties"]) == {
+        "x",
+        "y",
+        "z",
+    }
+    assert set(schemas["foxglove.FrameTransform"]["properties"]["rotation"]["properties"]) == {
+        "x",
+        "y",
+        "z",
+        "w",
+    }
     seen: dict[str, int] = {}
     counts = {"numbers": 0, "declared": 0}
     frames = set()
@@ -255,7 +294,9 @@ def test_foxglove_conventions(framed):
             ts = tf["timestamp"]
             assert ts["sec"] * 10**9 + ts["nsec"] == message.log_time  # stamped with the sim time
             q = tf["rotation"]
-            assert math.isclose(math.sqrt(q["x"] ** 2 + q["y"] ** 2 + q["z"] ** 2 + q["w"] ** 2), 1.0, rel_tol=1e-9)
+            assert math.isclose(
+                math.sqrt(q["x"] ** 2 + q["y"] ** 2 + q["z"] ** 2 + q["w"] ** 2), 1.0, rel_tol=1e-9
+            )
             assert tf["parent_frame_id"] == "world"
             frames.add(tf["child_frame_id"])
         if schema.name == "foxglove.Log":
@@ -267,7 +308,9 @@ def test_foxglove_conventions(framed):
             assert car["frame_locked"] and car["cubes"]
     assert frames == {"chassis", "wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr"}
     # every numeric field Foxglove will plot is declared in its schema
-    assert counts["numbers"] > 1000 and counts["declared"] == counts["numbers"], counts.get("undeclared")
+    assert counts["numbers"] > 1000 and counts["declared"] == counts["numbers"], counts.get(
+        "undeclared"
+    )
 
 
 def test_several_signals_per_message_and_rates(framed):
@@ -281,6 +324,7 @@ def test_several_signals_per_message_and_rates(framed):
 
 # -- python-can -------------------------------------------------------------------------------------------
 
+
 @pytest.fixture
 def can_plugin(tmp_path, monkeypatch):
     """Register the entry points as pyproject will (a dist-info on sys.path), for this process and
@@ -288,22 +332,28 @@ def can_plugin(tmp_path, monkeypatch):
     site = tmp_path / "site"
     dist = site / "abs_mj_mcap_plugin-0.0.0.dist-info"
     dist.mkdir(parents=True)
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: abs-mj-mcap-plugin\nVersion: 0.0.0\n")
-    (dist / "entry_points.txt").write_text(textwrap.dedent("""\
+    (dist / "METADATA").write_text(
+        "Metadata-Version: 2.1\nName: abs-mj-mcap-plugin\nVersion: 0.0.0\n"
+    )
+    (dist / "entry_points.txt").write_text(
+        textwrap.dedent("""\
         [can.io.message_writer]
         .mcap = abs_mj.log.canio:McapCanWriter
 
         [can.io.message_reader]
         .mcap = abs_mj.log.canio:McapCanReader
-        """))
+        """)
+    )
     monkeypatch.syspath_prepend(str(site))
     import can.io.logger
     import can.io.player
+
     monkeypatch.delitem(can.io.logger.MESSAGE_WRITERS, ".mcap", raising=False)
     monkeypatch.delitem(can.io.player.MESSAGE_READERS, ".mcap", raising=False)
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(site), str(Path(__file__).resolve().parents[1]),
-                                         env.get("PYTHONPATH", "")])
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(site), str(Path(__file__).resolve().parents[1]), env.get("PYTHONPATH", "")]
+    )
     yield env
     can.io.logger.MESSAGE_WRITERS.pop(".mcap", None)
     can.io.player.MESSAGE_READERS.pop(".mcap", None)
@@ -322,10 +372,25 @@ def test_python_can_logreader_reads_run_log(framed, can_plugin):
 
 def test_python_can_logger_and_logreader_roundtrip(tmp_path, can_plugin):
     out = tmp_path / "bus.mcap"
-    sent = [can.Message(timestamp=1.0 + 0.01 * i, arbitration_id=0x100 + i, data=bytes([i, 2 * i % 256, 3]),
-                        is_extended_id=False, channel="vcan0") for i in range(50)]
-    sent.append(can.Message(timestamp=2.0, arbitration_id=0x18FEF100, data=b"\x01" * 8, is_extended_id=True,
-                            is_rx=False))
+    sent = [
+        can.Message(
+            timestamp=1.0 + 0.01 * i,
+            arbitration_id=0x100 + i,
+            data=bytes([i, 2 * i % 256, 3]),
+            is_extended_id=False,
+            channel="vcan0",
+        )
+        for i in range(50)
+    ]
+    sent.append(
+        can.Message(
+            timestamp=2.0,
+            arbitration_id=0x18FEF100,
+            data=b"\x01" * 8,
+            is_extended_id=True,
+            is_rx=False,
+        )
+    )
     with can.Logger(str(out)) as logger:
         assert isinstance(logger, McapCanWriter)
         for m in sent:
@@ -344,8 +409,24 @@ def test_python_can_logger_and_logreader_roundtrip(tmp_path, can_plugin):
 def test_python_can_player_and_logger_clis(framed, tmp_path, can_plugin):
     path = framed[0]
     # can.player replays the run's frames onto a virtual bus
-    r = subprocess.run([sys.executable, "-m", "can.player", "-i", "virtual", "-c", "x", "--ignore-timestamps",
-                        "-v", str(path)], capture_output=True, text=True, env=can_plugin, timeout=60)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "can.player",
+            "-i",
+            "virtual",
+            "-c",
+            "x",
+            "--ignore-timestamps",
+            "-v",
+            str(path),
+        ],
+        capture_output=True,
+        text=True,
+        env=can_plugin,
+        timeout=60,
+    )
     assert r.returncode == 0, r.stderr
     assert r.stdout.count("ID:") == len(framed[2].sent)
     # can.logger records a virtual bus to .mcap (sender thread in the same process, then Ctrl-C)
@@ -364,7 +445,9 @@ def test_python_can_player_and_logger_clis(framed, tmp_path, can_plugin):
         sys.argv = ["can.logger", "-i", "virtual", "-c", "v1", "-f", {str(out)!r}]
         can.logger.main()
     """)
-    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=can_plugin, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=can_plugin, timeout=60
+    )
     assert r.returncode == 0, r.stderr
     frames = list(McapCanReader(str(out)))
     assert [f.data[0] for f in frames] == list(range(20))

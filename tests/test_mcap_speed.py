@@ -25,27 +25,51 @@ def _drive(w, seed: int) -> None:
     rng = random.Random(seed)
     w.start(profile="", library="test")
     w.add_metadata("first", {"a": "1"})
-    w.add_attachment(create_time=0, log_time=5, name="x.json", media_type="application/json", data=b"{}")
-    sids = [w.register_schema(name=f"s{k}", encoding="jsonschema", data=b'{"type":"object"}') for k in range(2)]
-    cids = [w.register_channel(topic=f"/t{k}", message_encoding="json", schema_id=sids[k % 2],
-                               metadata={"k": str(k)} if k else {}) for k in range(3)]
+    w.add_attachment(
+        create_time=0, log_time=5, name="x.json", media_type="application/json", data=b"{}"
+    )
+    sids = [
+        w.register_schema(name=f"s{k}", encoding="jsonschema", data=b'{"type":"object"}')
+        for k in range(2)
+    ]
+    cids = [
+        w.register_channel(
+            topic=f"/t{k}",
+            message_encoding="json",
+            schema_id=sids[k % 2],
+            metadata={"k": str(k)} if k else {},
+        )
+        for k in range(3)
+    ]
     for n in range(3000):
         r = rng.random()
         if r < 0.002:
-            cids.append(w.register_channel(topic=f"/late{n}", message_encoding="json", schema_id=sids[0]))
+            cids.append(
+                w.register_channel(topic=f"/late{n}", message_encoding="json", schema_id=sids[0])
+            )
         elif r < 0.004:
             w.add_metadata(f"m{n}", {"n": str(n)})
         elif r < 0.005:
-            w.add_attachment(create_time=n, log_time=n, name=f"a{n}", media_type="text/plain", data=b"z" * n)
+            w.add_attachment(
+                create_time=n, log_time=n, name=f"a{n}", media_type="text/plain", data=b"z" * n
+            )
         t = max(0, n * 1000 + rng.randint(-5000, 500))
         size = rng.choice((0, 1, 30, 200, 2000))
-        w.add_message(channel_id=rng.choice(cids), log_time=t, publish_time=t + rng.randint(0, 3),
-                      data=bytes(rng.getrandbits(8) for _ in range(size)) if size < 50 else b"{" + b"7" * size + b"}",
-                      sequence=n & 0xFFFF)
+        w.add_message(
+            channel_id=rng.choice(cids),
+            log_time=t,
+            publish_time=t + rng.randint(0, 3),
+            data=bytes(rng.getrandbits(8) for _ in range(size))
+            if size < 50
+            else b"{" + b"7" * size + b"}",
+            sequence=n & 0xFFFF,
+        )
     w.finish()
 
 
-@pytest.mark.parametrize("compression", [CompressionType.ZSTD, CompressionType.LZ4, CompressionType.NONE])
+@pytest.mark.parametrize(
+    "compression", [CompressionType.ZSTD, CompressionType.LZ4, CompressionType.NONE]
+)
 @pytest.mark.parametrize("chunk_size", [1, 4096, 256 * 1024])
 def test_chunked_writer_writes_what_mcap_writes(compression, chunk_size):
     ref, fast = io.BytesIO(), io.BytesIO()
@@ -57,22 +81,55 @@ def test_chunked_writer_writes_what_mcap_writes(compression, chunk_size):
 def test_chunked_writer_other_zstd_level_reads_the_same():
     ref, fast = io.BytesIO(), io.BytesIO()
     _drive(Writer(ref, chunk_size=8192, compression=CompressionType.ZSTD), seed=1)
-    _drive(_ChunkedWriter(fast, chunk_size=8192, compression=CompressionType.ZSTD, zstd_level=1), seed=1)
+    _drive(
+        _ChunkedWriter(fast, chunk_size=8192, compression=CompressionType.ZSTD, zstd_level=1),
+        seed=1,
+    )
 
     def messages(buf):
         buf.seek(0)
         r = make_reader(buf)
-        return [(c.topic, m.log_time, m.publish_time, m.sequence, m.data) for _, c, m in r.iter_messages()], \
-            r.get_summary().statistics
+        return [
+            (c.topic, m.log_time, m.publish_time, m.sequence, m.data)
+            for _, c, m in r.iter_messages()
+        ], r.get_summary().statistics
 
     assert messages(fast) == messages(ref)
 
 
 # -- JSON templates against dumps ---------------------------------------------------------------------------
 
-AWKWARD = [0.0, -0.0, 1.0, -1.5, 0.1, 1 / 3, 2.5e-320, 5e-324, 1.7976931348623157e308, 1e16, 1e-7, 123456789.0,
-           float("nan"), float("inf"), float("-inf"), 0, -7, 2 ** 70, None, True, False, np.float64(0.1),
-           np.float64(-0.0), np.float64("nan"), np.int64(3), np.float32(0.5), IntEnum("E", "A B").B, "text", [1.0]]
+AWKWARD = [
+    0.0,
+    -0.0,
+    1.0,
+    -1.5,
+    0.1,
+    1 / 3,
+    2.5e-320,
+    5e-324,
+    1.7976931348623157e308,
+    1e16,
+    1e-7,
+    123456789.0,
+    float("nan"),
+    float("inf"),
+    float("-inf"),
+    0,
+    -7,
+    2**70,
+    None,
+    True,
+    False,
+    np.float64(0.1),
+    np.float64(-0.0),
+    np.float64("nan"),
+    np.int64(3),
+    np.float32(0.5),
+    IntEnum("E", "A B").B,
+    "text",
+    [1.0],
+]
 
 
 def _reference(shape, values):
@@ -85,13 +142,24 @@ def _reference(shape, values):
         if isinstance(node, list):
             return [fill(v) for v in node]
         return next(it) if node == mcap_log._HOLE else node
+
     return fill(shape)
 
 
 SHAPES = [
     {"a": mcap_log._HOLE},
-    {"t_s": mcap_log._HOLE, "fl": {"x": mcap_log._HOLE, "y%d": mcap_log._HOLE}, "s": "w\u00e4hl \u2603", "k": 3},
-    {"transforms": [{"x": mcap_log._HOLE, "id": "wheel_\u00fc"}, {"x": mcap_log._HOLE, "n": [mcap_log._HOLE]}]},
+    {
+        "t_s": mcap_log._HOLE,
+        "fl": {"x": mcap_log._HOLE, "y%d": mcap_log._HOLE},
+        "s": "w\u00e4hl \u2603",
+        "k": 3,
+    },
+    {
+        "transforms": [
+            {"x": mcap_log._HOLE, "id": "wheel_\u00fc"},
+            {"x": mcap_log._HOLE, "n": [mcap_log._HOLE]},
+        ]
+    },
     {"\u00e9t\u00e9": {"deep": {"er": mcap_log._HOLE}}, "b": True, "z": None},
 ]
 
@@ -109,7 +177,10 @@ def test_template_writes_what_dumps_writes(shape):
         text = mcap_log._fill(template, values)
         try:
             ref = mcap_log.dumps(_reference(shape, values)).decode()
-        except (TypeError, ValueError):  # the plain route cannot encode it either (numpy int, float32)
+        except (
+            TypeError,
+            ValueError,
+        ):  # the plain route cannot encode it either (numpy int, float32)
             assert text is None
             continue
         if text is not None:  # None: the caller encodes with dumps
@@ -123,7 +194,12 @@ def test_template_writes_what_dumps_writes(shape):
 
 def test_template_refuses_text_it_cannot_check():
     # a key or text that the check after filling would take for a value, or a key that encodes as a hole
-    for shape in ({"nan": mcap_log._HOLE}, {"x": "inf"}, {"None": mcap_log._HOLE}, {"\x00": mcap_log._HOLE}):
+    for shape in (
+        {"nan": mcap_log._HOLE},
+        {"x": "inf"},
+        {"None": mcap_log._HOLE},
+        {"\x00": mcap_log._HOLE},
+    ):
         assert mcap_log._json_template(shape) is None, shape
 
 
@@ -137,6 +213,7 @@ def logger():
     """A McapLogger started on a full car (not run), writing to memory, and what it wrote."""
     from abs_mj import scenarios
     from abs_mj.sim import Simulation
+
     sim = Simulation(scenarios.load("split_mu_100_abs").replace(can={"enabled": False}))
     buf = io.BytesIO()
     lg = McapLogger(buf)
@@ -149,43 +226,71 @@ def logger():
         """The messages on topic; checks that both routes were taken."""
         lg.close()
         buf.seek(0)
-        out = [m.data for _, c, m in make_reader(buf).iter_messages(log_time_order=False) if c.topic == topic]
+        out = [
+            m.data
+            for _, c, m in make_reader(buf).iter_messages(log_time_order=False)
+            if c.topic == topic
+        ]
         n_plain = plain.count(lg._mc.channels[topic])
         assert 0 < n_plain < len(out) // 2, (topic, n_plain, len(out))
         return out
+
     return lg, sim, written
 
 
 def _measurement(wheel, **kw):
     from abs_mj.controllers.base import WheelMeasurement
-    base = dict(t_s=0.5, wheel=wheel, wheel_speed_radps=80.0, wheel_radius_m=0.3, reference_speed_mps=25.0,
-                longitudinal_accel_mps2=-3.0, master_pressure_pa=1.5e7)
+
+    base = dict(
+        t_s=0.5,
+        wheel=wheel,
+        wheel_speed_radps=80.0,
+        wheel_radius_m=0.3,
+        reference_speed_mps=25.0,
+        longitudinal_accel_mps2=-3.0,
+        master_pressure_pa=1.5e7,
+    )
     return WheelMeasurement(**{**base, **kw})
 
 
 def test_controller_messages_match_their_mappings(logger):
     from abs_mj.brakes import PressureDemand, TorqueDemand, ValveCommand, ValveMode
+
     lg, sim, written = logger
     w = lg.wheels
-    finite = [-0.0, 0, 10 ** 20, 5e-324, np.float64(1 / 3), None, 1e16, 1e-7, 2.5e-320]
+    finite = [-0.0, 0, 10**20, 5e-324, np.float64(1 / 3), None, 1e16, 1e-7, 2.5e-320]
     odd = finite + [NAN, INF, -INF, np.float64(NAN)]
     rng = random.Random(3)
     steps = []
     for n in range(300):
         ms = []
-        for j, name in enumerate(w):
+        for _j, name in enumerate(w):
             if rng.random() < 0.2:
                 ms.append(None)
                 continue
-            kw = {f: rng.choice(odd if n % 2 else finite) if rng.random() < 0.3 else rng.uniform(-1e3, 1e3)
-                  for f in ("wheel_speed_radps", "reference_speed_mps", "wheel_pressure_pa")}
+            kw = {
+                f: rng.choice(odd if n % 2 else finite)
+                if rng.random() < 0.3
+                else rng.uniform(-1e3, 1e3)
+                for f in ("wheel_speed_radps", "reference_speed_mps", "wheel_pressure_pa")
+            }
             kw["vehicle_speed_mps"] = rng.choice([None, 20.0, np.float64(2.5)] + [NAN] * (n % 2))
             kw["true_optimal_slip"] = rng.choice([None, 0.12])
             wheel = name if n % 50 else w[0]  # now and then two measurements name one wheel
             ms.append(_measurement(wheel, t_s=rng.choice([0.5, 1 / 7, np.float64(0.25)]), **kw))
-        cmds = [rng.choice([None, PressureDemand(pressure_pa=rng.uniform(0, 1e7)), PressureDemand(pressure_pa=5),
-                            TorqueDemand(torque_nm=np.float64(12.5)), ValveCommand(ValveMode.HOLD),
-                            ValveMode.DECREASE]) for _ in w]
+        cmds = [
+            rng.choice(
+                [
+                    None,
+                    PressureDemand(pressure_pa=rng.uniform(0, 1e7)),
+                    PressureDemand(pressure_pa=5),
+                    TorqueDemand(torque_nm=np.float64(12.5)),
+                    ValveCommand(ValveMode.HOLD),
+                    ValveMode.DECREASE,
+                ]
+            )
+            for _ in w
+        ]
         due = [rng.choice([True, False, 1, 0, np.bool_(True)]) for _ in w]
         t = rng.choice([0.5, 1 / 7, np.float64(0.25), 3])
         steps.append((t, ms, cmds, due))
@@ -197,19 +302,29 @@ def test_controller_messages_match_their_mappings(logger):
 
 def test_internals_messages_match_their_mappings(logger):
     lg, sim, written = logger
-    flats = [{"reference_speed_mps": 20.0, "0.slip": 0.1, "1.slip": 0.2}]  # the first: registers the channel
+    flats = [
+        {"reference_speed_mps": 20.0, "0.slip": 0.1, "1.slip": 0.2}
+    ]  # the first: registers the channel
     rng = random.Random(5)
     odd = [NAN, INF, -0.0, 3, None, True, np.float64(0.3), 1e300, 2.5e-320]
-    keysets = [["reference_speed_mps", "0.slip", "1.slip", "2.slip", "3.slip", "0.phase"],
-               ["0.phase", "reference_speed_mps", "0.slip", "fl.slip"],  # fl.slip and 0.slip: one leaf
-               ["t_s", "0.slip"], ["only"], ["9.x", "x.y.z", "\u00fc.%s"]]
-    for n in range(300):
+    keysets = [
+        ["reference_speed_mps", "0.slip", "1.slip", "2.slip", "3.slip", "0.phase"],
+        ["0.phase", "reference_speed_mps", "0.slip", "fl.slip"],  # fl.slip and 0.slip: one leaf
+        ["t_s", "0.slip"],
+        ["only"],
+        ["9.x", "x.y.z", "\u00fc.%s"],
+    ]
+    for _n in range(300):
         keys = rng.choice(keysets)
-        flats.append({k: rng.choice(odd) if rng.random() < 0.2 else rng.uniform(-50, 50) for k in keys})
+        flats.append(
+            {k: rng.choice(odd) if rng.random() < 0.2 else rng.uniform(-50, 50) for k in keys}
+        )
     it = iter(flats)
     lg._internals = lambda: next(it)
-    steps = [(0.001 * n, [None] * len(lg.wheels), [None] * len(lg.wheels), [False] * len(lg.wheels))
-             for n in range(len(flats))]
+    steps = [
+        (0.001 * n, [None] * len(lg.wheels), [None] * len(lg.wheels), [False] * len(lg.wheels))
+        for n in range(len(flats))
+    ]
     for a in steps:
         lg._on_control_step(*a)
     got = written("/controller/internals")
@@ -224,21 +339,44 @@ def test_tf_and_qpos_messages_match_their_mappings(logger):
     for n in range(60):
         for arr in (d.xpos, d.xquat):
             odd = [NAN, INF, -0.0, 1e-300] if n % 3 == 0 else [-0.0, 1e-300, 0.0]
-            arr[:] = np.array([rng.choice(odd) if rng.random() < 0.1 else rng.uniform(-5, 5)
-                               for _ in range(arr.size)]).reshape(arr.shape)
+            arr[:] = np.array(
+                [
+                    rng.choice(odd) if rng.random() < 0.1 else rng.uniform(-5, 5)
+                    for _ in range(arr.size)
+                ]
+            ).reshape(arr.shape)
         ns = 1_000_000_007 * n
         lg._write_tf(d, ns)
-        stamp = {"sec": ns // 10 ** 9, "nsec": ns % 10 ** 9}
-        tfs = [{"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": frame,
-                "translation": {"x": float(d.xpos[b][0]), "y": float(d.xpos[b][1]), "z": float(d.xpos[b][2])},
-                "rotation": {"x": float(d.xquat[b][1]), "y": float(d.xquat[b][2]), "z": float(d.xquat[b][3]),
-                             "w": float(d.xquat[b][0])}}
-               for frame, b in zip(["chassis"] + [f"wheel_{k}" for k in lg.wheels],
-                                   [lg._chassis] + lg._wheel_bodies)]
+        stamp = {"sec": ns // 10**9, "nsec": ns % 10**9}
+        tfs = [
+            {
+                "timestamp": stamp,
+                "parent_frame_id": "world",
+                "child_frame_id": frame,
+                "translation": {
+                    "x": float(d.xpos[b][0]),
+                    "y": float(d.xpos[b][1]),
+                    "z": float(d.xpos[b][2]),
+                },
+                "rotation": {
+                    "x": float(d.xquat[b][1]),
+                    "y": float(d.xquat[b][2]),
+                    "z": float(d.xquat[b][3]),
+                    "w": float(d.xquat[b][0]),
+                },
+            }
+            for frame, b in zip(
+                ["chassis"] + [f"wheel_{k}" for k in lg.wheels], [lg._chassis] + lg._wheel_bodies
+            )
+        ]
         expect_tf.append(mcap_log.dumps(tfs[0]))
         expect_tfw.append(mcap_log.dumps({"transforms": tfs[1:]}))
-        q = [rng.choice([NAN, -INF, -0.0, 7.0, rng.random()] if n % 3 == 0 else [-0.0, 7.0, rng.random()])
-             for _ in range(rng.randint(0, 9))]
+        q = [
+            rng.choice(
+                [NAN, -INF, -0.0, 7.0, rng.random()] if n % 3 == 0 else [-0.0, 7.0, rng.random()]
+            )
+            for _ in range(rng.randint(0, 9))
+        ]
         lg._write_qpos(n / 3, ns, q)
         expect_q.append(mcap_log.dumps({"t_s": n / 3, "qpos": q}))
     assert written("/tf") == expect_tf

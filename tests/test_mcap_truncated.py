@@ -13,10 +13,15 @@ from pathlib import Path
 
 import pytest
 
-from abs_mj import scenarios
-from abs_mj import cli, replay
-from abs_mj.log import (CorruptLogError, LogFileError, McapCanReader, McapLogger, TruncatedLogError,
-                        read_run)
+from abs_mj import cli, replay, scenarios
+from abs_mj.log import (
+    CorruptLogError,
+    LogFileError,
+    McapCanReader,
+    McapLogger,
+    TruncatedLogError,
+    read_run,
+)
 from abs_mj.sim import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,7 +64,12 @@ def test_truncated_inside_a_chunk(full_log, tmp_path):
     with pytest.raises(TruncatedLogError) as info:
         read_run(cut)
     msg = str(info.value)
-    assert str(cut) in msg and "inside a record" in msg and "still readable" in msg and "complete chunk" in msg
+    assert (
+        str(cut) in msg
+        and "inside a record" in msg
+        and "still readable" in msg
+        and "complete chunk" in msg
+    )
     part = info.value.partial
     assert part is not None and not part.complete and part.truncated
     n_full = len(full.topic("/vehicle"))
@@ -102,8 +112,12 @@ def test_killed_run_leaves_a_readable_file(tmp_path):
         sc = scenarios.load("quarter_li_defined_road").replace(sim={{"max_time_s": 2.0}})
         Simulation(sc, observers=[McapLogger({str(out)!r}, chunk_size=32 * 1024), Killer()]).run()
     """)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
-    r = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120)
+    env = dict(
+        os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
+    )
+    r = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120
+    )
     assert r.returncode == -signal.SIGKILL, r.stderr
     with pytest.raises(TruncatedLogError) as info:
         read_run(out)
@@ -118,6 +132,7 @@ def test_killed_run_leaves_a_readable_file(tmp_path):
 
 def _chunk_indexes(path: Path):
     from mcap.reader import make_reader
+
     with open(path, "rb") as f:
         return make_reader(f).get_summary().chunk_indexes
 
@@ -127,13 +142,17 @@ def test_damaged_chunk_is_skipped_and_reported(full_log, tmp_path):
     data = bytearray(path.read_bytes())
     ci = _chunk_indexes(path)[3]
     i = ci.chunk_start_offset + ci.chunk_length // 2  # inside the compressed records of chunk 3
-    data[i:i + 16] = bytes((b ^ 0x5A) for b in data[i:i + 16])
+    data[i : i + 16] = bytes((b ^ 0x5A) for b in data[i : i + 16])
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(bytes(data))
     with pytest.raises(CorruptLogError) as info:
         read_run(bad)
     msg = str(info.value)
-    assert str(bad) in msg and "damaged and was skipped" in msg and f"chunk at byte {ci.chunk_start_offset}" in msg
+    assert (
+        str(bad) in msg
+        and "damaged and was skipped" in msg
+        and f"chunk at byte {ci.chunk_start_offset}" in msg
+    )
     part = info.value.partial
     assert part.corrupt and not part.complete
     veh_full, veh = full.topic("/vehicle"), part.topic("/vehicle")
@@ -149,7 +168,7 @@ def test_damaged_index_and_summary_are_reported(full_log, tmp_path):
     # the message indexes follow the chunk: damage the first one's entries
     j = ci.chunk_start_offset + ci.chunk_length + 1 + 8 + 2 + 4
     bad = bytearray(data)
-    bad[j:j + 4] = b"\xff\xff\xff\x7f"
+    bad[j : j + 4] = b"\xff\xff\xff\x7f"
     (tmp_path / "index.mcap").write_bytes(bytes(bad))
     with pytest.raises(CorruptLogError, match="message index"):
         read_run(tmp_path / "index.mcap")
@@ -178,12 +197,20 @@ def test_not_an_mcap_file(tmp_path):
 
 def test_python_can_reader_reports_truncation(tmp_path):
     import can
+
     from abs_mj.log import McapCanWriter
+
     out = tmp_path / "bus.mcap"
     w = McapCanWriter(str(out), chunk_size=2048)
     for i in range(400):
-        w.on_message_received(can.Message(timestamp=0.001 * i, arbitration_id=0x100, data=bytes([i % 256] * 8),
-                                          is_extended_id=False))
+        w.on_message_received(
+            can.Message(
+                timestamp=0.001 * i,
+                arbitration_id=0x100,
+                data=bytes([i % 256] * 8),
+                is_extended_id=False,
+            )
+        )
     w.stop()
     cut = _cut(out, tmp_path / "cut.mcap", int(out.stat().st_size * 0.6))
     got = []
@@ -199,17 +226,24 @@ def test_interrupted_cli_run_finishes_the_file(tmp_path, monkeypatch, capsys):
     original = replay.build_simulation
 
     class CtrlC:
-        def start(self, sim): pass
+        def start(self, sim):
+            pass
 
         def sample(self, sim, rec, i):
             if rec.s["t_s"][i] >= 0.4:
                 raise KeyboardInterrupt
 
-        def event(self, *a): pass
+        def event(self, *a):
+            pass
 
-        def finish(self, *a): pass
+        def finish(self, *a):
+            pass
 
-    monkeypatch.setattr(replay, "build_simulation", lambda sc, observers=(): original(sc, observers=[*observers, CtrlC()]))
+    monkeypatch.setattr(
+        replay,
+        "build_simulation",
+        lambda sc, observers=(): original(sc, observers=[*observers, CtrlC()]),
+    )
     out = tmp_path / "int.mcap"
     assert cli.main(["run", str(toml), "--mcap", str(out)]) == 130
     assert "interrupted" in capsys.readouterr().err

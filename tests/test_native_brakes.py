@@ -32,13 +32,16 @@ from abs_mj.brakes import (
 from abs_mj.brakes import make_brake_system as BrakeSystem  # the native twin where it applies
 from abs_mj.errors import ParameterError
 
-pytestmark = pytest.mark.skipif(native.load() is None,
-                                reason=f"native library unavailable: {native.unavailable_reason()}")
+pytestmark = pytest.mark.skipif(
+    native.load() is None, reason=f"native library unavailable: {native.unavailable_reason()}"
+)
 
 BAR = 1.0e5
 
 
-def _pair(params: BrakeParams | None, n_wheels: int, dt_s: float, monkeypatch) -> tuple[BrakeSystem, BrakeSystem]:
+def _pair(
+    params: BrakeParams | None, n_wheels: int, dt_s: float, monkeypatch
+) -> tuple[BrakeSystem, BrakeSystem]:
     with monkeypatch.context() as mp:
         mp.setattr(brakes_mod, "NATIVE_BRAKES", False)
         ref = BrakeSystem(params, n_wheels=n_wheels, dt_s=dt_s)
@@ -55,10 +58,17 @@ def _state(bs: BrakeSystem) -> tuple:
     modes = list(bs.valve_mode)
     assert all(type(m) is ValveMode for m in modes)
     return (
-        tuple(_h(x) for x in bs.pressure_pa), tuple(_h(x) for x in bs.torque_nm),
-        tuple(_h(x) for x in bs.hydraulic_torque_nm), tuple(_h(x) for x in bs.regen_torque_nm),
-        tuple(modes), _h(bs.master_pressure_pa), _h(bs.front_pressure_pa), _h(bs.rear_pressure_pa),
-        len(bs.pressure_pa), repr(bs.valve_mode), repr(bs.pressure_pa),
+        tuple(_h(x) for x in bs.pressure_pa),
+        tuple(_h(x) for x in bs.torque_nm),
+        tuple(_h(x) for x in bs.hydraulic_torque_nm),
+        tuple(_h(x) for x in bs.regen_torque_nm),
+        tuple(modes),
+        _h(bs.master_pressure_pa),
+        _h(bs.front_pressure_pa),
+        _h(bs.rear_pressure_pa),
+        len(bs.pressure_pa),
+        repr(bs.valve_mode),
+        repr(bs.pressure_pa),
     )
 
 
@@ -66,9 +76,20 @@ def _internals(bs: BrakeSystem) -> tuple:
     ped = bs.master_cylinder
     mods = bs._mods
     return (
-        _h(ped.master_pressure_pa), _h(ped.front_pressure_pa), _h(ped.rear_pressure_pa),
-        tuple((_h(m.pressure_pa), _h(m.torque_nm), m.valve_mode, m._idx, list(m._kbuf),
-               [float(v) for v in m._vbuf]) for m in mods),
+        _h(ped.master_pressure_pa),
+        _h(ped.front_pressure_pa),
+        _h(ped.rear_pressure_pa),
+        tuple(
+            (
+                _h(m.pressure_pa),
+                _h(m.torque_nm),
+                m.valve_mode,
+                m._idx,
+                list(m._kbuf),
+                [float(v) for v in m._vbuf],
+            )
+            for m in mods
+        ),
     )
 
 
@@ -132,16 +153,35 @@ PARAMS = {
     "default": (BrakeParams(), 4, 0.0005),
     "dead_time_0": (BrakeParams(dead_time_s=0.0), 4, 0.0005),
     "no_check_valve": (BrakeParams(modulator=ModulatorParams(check_valve=False)), 4, 0.0005),
-    "band_0_reservoir": (BrakeParams(modulator=ModulatorParams(demand_band_pa=0.0, reservoir_pressure_pa=2 * BAR),
-                                     dead_time_s=0.01), 4, 0.001),
-    "wide_band_fast_valves": (BrakeParams(modulator=ModulatorParams(demand_band_pa=8 * BAR, increase_coeff=300.0,
-                                                                    decrease_exponent=0.5), dead_time_s=0.05),
-                              4, 0.00037),
-    "no_proportioning": (BrakeParams(pedal=PedalParams(knee_slope=1.0, rear_ratio=0.7, apply_rate_pa_per_s=1e9)),
-                         4, 0.0005),
+    "band_0_reservoir": (
+        BrakeParams(
+            modulator=ModulatorParams(demand_band_pa=0.0, reservoir_pressure_pa=2 * BAR),
+            dead_time_s=0.01,
+        ),
+        4,
+        0.001,
+    ),
+    "wide_band_fast_valves": (
+        BrakeParams(
+            modulator=ModulatorParams(
+                demand_band_pa=8 * BAR, increase_coeff=300.0, decrease_exponent=0.5
+            ),
+            dead_time_s=0.05,
+        ),
+        4,
+        0.00037,
+    ),
+    "no_proportioning": (
+        BrakeParams(pedal=PedalParams(knee_slope=1.0, rear_ratio=0.7, apply_rate_pa_per_s=1e9)),
+        4,
+        0.0005,
+    ),
     "quarter_car": (BrakeParams(front=default_front_axle(), dead_time_s=0.02), 1, 0.0005),
-    "quarter_car_no_dead_time": (BrakeParams(dead_time_s=0.0, modulator=ModulatorParams(check_valve=False)),
-                                 1, 0.002),
+    "quarter_car_no_dead_time": (
+        BrakeParams(dead_time_s=0.0, modulator=ModulatorParams(check_valve=False)),
+        1,
+        0.002,
+    ),
 }
 
 
@@ -160,8 +200,18 @@ def test_controller_like_sequence_bit_identical(monkeypatch):
     commands = [None] * 4
     for k in range(20000):
         if k % 10 == 0 and k > 400:
-            commands = [rng.choice([None, ValveMode.HOLD, ValveMode.DECREASE, ValveMode.INCREASE,
-                                    PressureDemand(rng.uniform(0, 120) * BAR)]) for _ in range(4)]
+            commands = [
+                rng.choice(
+                    [
+                        None,
+                        ValveMode.HOLD,
+                        ValveMode.DECREASE,
+                        ValveMode.INCREASE,
+                        PressureDemand(rng.uniform(0, 120) * BAR),
+                    ]
+                )
+                for _ in range(4)
+            ]
         for bs in (ref, nat):
             bs.step(dt_s=0.0005, pedal=min(1.0, k * 0.0005 / 0.3), commands=commands)
         assert _state(ref) == _state(nat), k
@@ -172,7 +222,9 @@ def test_errors_are_the_same(monkeypatch):
     ref, nat = _pair(None, 4, 0.0005, monkeypatch)
     for bs in (ref, nat):
         for _k in range(300):
-            bs.step(dt_s=0.0005, pedal=0.8, commands=[ValveMode.HOLD, None, PressureDemand(1e6), None])
+            bs.step(
+                dt_s=0.0005, pedal=0.8, commands=[ValveMode.HOLD, None, PressureDemand(1e6), None]
+            )
         with pytest.raises(ParameterError, match="pedal"):
             bs.step(dt_s=0.0005, pedal=1.5, commands=[None] * 4)
         with pytest.raises(ParameterError, match="pedal"):
@@ -184,7 +236,11 @@ def test_errors_are_the_same(monkeypatch):
         with pytest.raises(ParameterError, match="dt_s"):
             bs.step(dt_s=0.001, pedal=0.5, commands=[None] * 4)
         with pytest.raises(ParameterError, match="command"):
-            bs.step(dt_s=0.0005, pedal=PressureDemand(50 * BAR), commands=[ValveMode.DECREASE, None, "x", None])
+            bs.step(
+                dt_s=0.0005,
+                pedal=PressureDemand(50 * BAR),
+                commands=[ValveMode.DECREASE, None, "x", None],
+            )
     # the state after the errors (partial steps included) is the same
     assert _state(ref) == _state(nat) and _internals(ref) == _internals(nat)
     for bs in (ref, nat):
@@ -198,12 +254,16 @@ def test_errors_are_the_same(monkeypatch):
         nat.step(dt_s=0.0005, pedal=0.5, commands=cmds)
 
 
-@pytest.mark.parametrize("params", [
-    BrakeParams(regen=RegenParams()),
-    BrakeParams(regen=RegenParams(axles="all")),
-    BrakeParams(actuator="quantised"),
-    BrakeParams(actuator="electric_motor"),
-], ids=["regen_front", "regen_all", "quantised", "electric_motor"])
+@pytest.mark.parametrize(
+    "params",
+    [
+        BrakeParams(regen=RegenParams()),
+        BrakeParams(regen=RegenParams(axles="all")),
+        BrakeParams(actuator="quantised"),
+        BrakeParams(actuator="electric_motor"),
+    ],
+    ids=["regen_front", "regen_all", "quantised", "electric_motor"],
+)
 def test_other_configurations_use_python(params):
     bs = BrakeSystem(params, n_wheels=4, dt_s=0.0005)
     assert not bs.is_native
@@ -228,8 +288,11 @@ def test_switch_and_missing_library_use_python(monkeypatch, pretend_native_missi
 
 # -- full-car runs -------------------------------------------------------------------------------
 
-RUNS = [(s, c) for s in ("stop_100_dry_asphalt_abs", "split_mu_100_abs", "mu_jump_high_to_low")
-        for c in ("rule_based", "pi_slip")]
+RUNS = [
+    (s, c)
+    for s in ("stop_100_dry_asphalt_abs", "split_mu_100_abs", "mu_jump_high_to_low")
+    for c in ("rule_based", "pi_slip")
+]
 
 
 def _run(monkeypatch, scenario, use_native: bool):
@@ -274,6 +337,7 @@ def test_a_run_without_the_library_says_so_once(pretend_native_missing):
         Simulation(sc).run()
     said = [w for w in caught if "native path not used" in str(w.message)]
     assert len(said) == 1 and "not built" in str(said[0].message)
+
     def comparable(m):
         return repr({k: v for k, v in m.items() if k != "wall_time_s"})  # repr: nan == nan
 

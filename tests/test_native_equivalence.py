@@ -40,8 +40,9 @@ SCENARIO_FILES = Path(__file__).resolve().parents[1] / "scenarios" / "files"
 METRIC_RTOL = 1e-9
 SIGNAL_RTOL = 1e-9  # of max |signal| over the run (plus 1e-12 absolute for all-zero signals)
 
-pytestmark = pytest.mark.skipif(native.load() is None,
-                                reason=f"native force path unavailable: {native.unavailable_reason()}")
+pytestmark = pytest.mark.skipif(
+    native.load() is None, reason=f"native force path unavailable: {native.unavailable_reason()}"
+)
 
 # -- friction models, one custom surface table each ---------------------------------------------
 MODELS = {
@@ -56,7 +57,9 @@ MODELS = {
 }
 
 FIXED = {"name": "fixed_pressure", "params": {"pressure_bar": 40.0}}
-RULE_BASED = {"name": "rule_based"}  # closed loop: feedback makes any difference between the paths grow
+RULE_BASED = {
+    "name": "rule_based"
+}  # closed loop: feedback makes any difference between the paths grow
 
 # name: (scenario mapping, friction models used)
 SHORT = {"max_time_s": 1.2, "settle_s": 0.3}
@@ -64,63 +67,152 @@ CASES: dict[str, dict] = {
     "car_uniform_burckhardt_c4c5_flat_abs": {
         "vehicle": {"model": "car", "initial_speed_kmh": 80.0},
         "road": {"friction": {"type": "uniform", "surface": "burckhardt_c4c5"}},
-        "controller": RULE_BASED, "sim": SHORT},
+        "controller": RULE_BASED,
+        "sim": SHORT,
+    },
     "car_split_mu_mf_sinusoid_steer": {
         "vehicle": {"model": "car", "initial_speed_kmh": 90.0},
-        "road": {"friction": {"type": "split_mu", "left": "magic_formula_dry", "right": "mf_snow"},
-                 "height": {"type": "sinusoid", "amplitude_m": 0.01, "wavelength_m": 3.0, "phase_rad": 0.3,
-                            "start_x_m": 1.0}},
+        "road": {
+            "friction": {"type": "split_mu", "left": "magic_formula_dry", "right": "mf_snow"},
+            "height": {
+                "type": "sinusoid",
+                "amplitude_m": 0.01,
+                "wavelength_m": 3.0,
+                "phase_rad": 0.3,
+                "start_x_m": 1.0,
+            },
+        },
         "driver": {"steering_wheel_angle_deg": 40.0, "brake_onset_s": 0.1},
-        "controller": RULE_BASED, "sim": SHORT},
+        "controller": RULE_BASED,
+        "sim": SHORT,
+    },
     "car_mu_jump_yi_to_rational_bump": {
         "vehicle": {"model": "car", "initial_speed_kmh": 60.0},
-        "road": {"friction": {"type": "mu_jump", "before": "yi_burckhardt", "after": "rational", "x_jump_m": 8.0},
-                 "height": {"type": "bump", "x_m": 6.0, "rise_m": 0.03, "length_m": 1.0, "y_min_m": 0.0}},
-        "driver": {"brake_onset_s": 0.05}, "controller": FIXED, "sim": SHORT},
+        "road": {
+            "friction": {
+                "type": "mu_jump",
+                "before": "yi_burckhardt",
+                "after": "rational",
+                "x_jump_m": 8.0,
+            },
+            "height": {"type": "bump", "x_m": 6.0, "rise_m": 0.03, "length_m": 1.0, "y_min_m": 0.0},
+        },
+        "driver": {"brake_onset_s": 0.05},
+        "controller": FIXED,
+        "sim": SHORT,
+    },
     "car_checkerboard_pothole_steer": {
         "vehicle": {"model": "car", "initial_speed_kmh": 70.0},
-        "road": {"friction": {"type": "checkerboard", "a": "burckhardt_dry", "b": "magic_formula",
-                              "cell_x_m": 3.0, "cell_y_m": 1.0, "x0_m": -1.0},
-                 "height": {"type": "pothole", "x_m": 7.0, "depth_m": 0.04, "length_m": 0.8,
-                            "y_max_m": 0.0}},
+        "road": {
+            "friction": {
+                "type": "checkerboard",
+                "a": "burckhardt_dry",
+                "b": "magic_formula",
+                "cell_x_m": 3.0,
+                "cell_y_m": 1.0,
+                "x0_m": -1.0,
+            },
+            "height": {
+                "type": "pothole",
+                "x_m": 7.0,
+                "depth_m": 0.04,
+                "length_m": 0.8,
+                "y_max_m": 0.0,
+            },
+        },
         "driver": {"steering_wheel_angle_deg": -25.0, "brake_onset_s": 0.1},
         "aero": {"c_visc_ns_per_m": 15.0},
         "tyre": {"lateral_factor": 0.9, "pneumatic_trail_m": 0.04, "relaxation_lat_m": 0.3},
-        "controller": {"name": "none"}, "sim": SHORT},
+        "controller": {"name": "none"},
+        "sim": SHORT,
+    },
     "car_patches_yi_loglinear_composite": {
         "vehicle": {"model": "car", "initial_speed_kmh": 70.0},
-        "road": {"friction": {"type": "patches", "base": "burckhardt_dry",
-                              "patches": [{"x0_m": 4.0, "x1_m": 9.0, "surface": "yi_loglinear"},
-                                          {"x0_m": 7.0, "x1_m": 12.0, "y0_m": 0.0, "surface": "rational"}]},
-                 "height": {"type": "composite", "parts": [
-                     {"type": "iso8608", "road_class": "C", "seed": 3, "length_m": 100.0, "start_x_m": -2.0,
-                      "ramp_m": 3.0},
-                     {"type": "bump", "x_m": 10.0, "rise_m": 0.02, "length_m": 0.6},
-                     {"type": "composite", "parts": [{"type": "flat"},
-                                                     {"type": "sinusoid", "amplitude_m": 0.004,
-                                                      "wavelength_m": 1.3}]}]}},
-        "driver": {"brake_onset_s": 0.05}, "controller": RULE_BASED, "sim": SHORT},
+        "road": {
+            "friction": {
+                "type": "patches",
+                "base": "burckhardt_dry",
+                "patches": [
+                    {"x0_m": 4.0, "x1_m": 9.0, "surface": "yi_loglinear"},
+                    {"x0_m": 7.0, "x1_m": 12.0, "y0_m": 0.0, "surface": "rational"},
+                ],
+            },
+            "height": {
+                "type": "composite",
+                "parts": [
+                    {
+                        "type": "iso8608",
+                        "road_class": "C",
+                        "seed": 3,
+                        "length_m": 100.0,
+                        "start_x_m": -2.0,
+                        "ramp_m": 3.0,
+                    },
+                    {"type": "bump", "x_m": 10.0, "rise_m": 0.02, "length_m": 0.6},
+                    {
+                        "type": "composite",
+                        "parts": [
+                            {"type": "flat"},
+                            {"type": "sinusoid", "amplitude_m": 0.004, "wavelength_m": 1.3},
+                        ],
+                    },
+                ],
+            },
+        },
+        "driver": {"brake_onset_s": 0.05},
+        "controller": RULE_BASED,
+        "sim": SHORT,
+    },
     "car_time_switch_iso8608_stop": {
         # from 25 km/h to standstill and held: the low-speed slip limit and damping, the rest state
         "vehicle": {"model": "car", "initial_speed_kmh": 25.0},
-        "road": {"friction": {"type": "time_switch", "before": "burckhardt_c4c5", "after": "magic_formula",
-                              "t_switch_s": 0.3},
-                 "height": {"type": "iso8608", "road_class": "B", "seed": 5, "length_m": 100.0}},
+        "road": {
+            "friction": {
+                "type": "time_switch",
+                "before": "burckhardt_c4c5",
+                "after": "magic_formula",
+                "t_switch_s": 0.3,
+            },
+            "height": {"type": "iso8608", "road_class": "B", "seed": 5, "length_m": 100.0},
+        },
         "driver": {"brake_onset_s": 0.05},
-        "controller": {"name": "none"}, "sim": {"max_time_s": 2.0, "settle_s": 0.3, "hold_after_stop_s": 0.3}},
+        "controller": {"name": "none"},
+        "sim": {"max_time_s": 2.0, "settle_s": 0.3, "hold_after_stop_s": 0.3},
+    },
     "quarter_mauer_time_switch_iso8608_load_transfer": {
-        "vehicle": {"model": "quarter_mauer", "initial_speed_kmh": 90.0, "load_transfer_h_over_l": 0.2},
-        "road": {"friction": {"type": "time_switch", "before": "burckhardt_c4c5", "after": "yi_loglinear",
-                              "t_switch_s": 0.5},
-                 "height": {"type": "iso8608", "road_class": "C", "seed": 1, "length_m": 100.0, "start_x_m": 2.0}},
+        "vehicle": {
+            "model": "quarter_mauer",
+            "initial_speed_kmh": 90.0,
+            "load_transfer_h_over_l": 0.2,
+        },
+        "road": {
+            "friction": {
+                "type": "time_switch",
+                "before": "burckhardt_c4c5",
+                "after": "yi_loglinear",
+                "t_switch_s": 0.5,
+            },
+            "height": {
+                "type": "iso8608",
+                "road_class": "C",
+                "seed": 1,
+                "length_m": 100.0,
+                "start_x_m": 2.0,
+            },
+        },
         "tyre": {"unloaded_radius_m": 0.30},
-        "controller": FIXED, "sim": {"max_time_s": 1.5, "settle_s": 0.3}},
+        "controller": FIXED,
+        "sim": {"max_time_s": 1.5, "settle_s": 0.3},
+    },
     "quarter_rigid_uniform_rational_stop": {
         "vehicle": {"model": "quarter_rigid", "initial_speed_kmh": 30.0},
         "road": {"friction": {"type": "uniform", "surface": "rational"}},
-        "tyre": {"unloaded_radius_m": 0.3157}, "aero": {"c_aero_kg_per_m": 0.0},
+        "tyre": {"unloaded_radius_m": 0.3157},
+        "aero": {"c_aero_kg_per_m": 0.0},
         "driver": {"brake_onset_s": 0.05},
-        "controller": {"name": "none"}, "sim": {"max_time_s": 2.5, "settle_s": 0.3, "hold_after_stop_s": 0.2}},
+        "controller": {"name": "none"},
+        "sim": {"max_time_s": 2.5, "settle_s": 0.3, "hold_after_stop_s": 0.2},
+    },
 }
 
 
@@ -145,7 +237,9 @@ def _run(monkeypatch, scenario: Scenario, cls: type) -> tuple[sim_mod.RunResult,
         mp.setattr(sim_mod, "Plant", cls)
         if hasattr(sim_mod, "NativePlant"):  # a config switch in sim.py picks one of the two names
             mp.setattr(sim_mod, "NativePlant", cls)
-        mp.setattr(sim_mod, "_settle_cache", {}, raising=False)  # each run settles itself (compared too)
+        mp.setattr(
+            sim_mod, "_settle_cache", {}, raising=False
+        )  # each run settles itself (compared too)
         s = sim_mod.Simulation(scenario)
         result = s.run()
     return result, s.plant
@@ -176,8 +270,10 @@ def test_run_matches_python(monkeypatch, name):
     assert is_native(p_nat), "NativePlant fell back to Python"
     worst = _compare(ref, nat)
     n = len(ref.signals["t_s"])
-    print(f"{name}: {n} samples, max relative signal difference {worst:.3g}, "
-          f"python {t1 - t0:.2f} s, native {t2 - t1:.2f} s")
+    print(
+        f"{name}: {n} samples, max relative signal difference {worst:.3g}, "
+        f"python {t1 - t0:.2f} s, native {t2 - t1:.2f} s"
+    )
 
 
 def _compare(ref: sim_mod.RunResult, nat: sim_mod.RunResult) -> float:
@@ -201,7 +297,11 @@ def _compare(ref: sim_mod.RunResult, nat: sim_mod.RunResult) -> float:
         assert diff <= SIGNAL_RTOL * scale + 1e-12, (key, diff, scale)
         worst = max(worst, diff / scale if scale else diff)
     for key, value in ref.energy_j.items():
-        assert _close(float(value), float(nat.energy_j[key]), SIGNAL_RTOL), (key, value, nat.energy_j[key])
+        assert _close(float(value), float(nat.energy_j[key]), SIGNAL_RTOL), (
+            key,
+            value,
+            nat.energy_j[key],
+        )
     return worst
 
 
@@ -214,8 +314,10 @@ def test_scenario_file_full_length_matches_python(monkeypatch, path):
     nat, p_nat = _run(monkeypatch, scenario, NativePlant)
     assert is_native(p_nat)
     worst = _compare(ref, nat)
-    print(f"{path.stem}: {len(ref.signals['t_s'])} samples, max relative signal difference {worst:.3g}, "
-          f"wall python {ref.metrics['wall_time_s']:.1f} s, native {nat.metrics['wall_time_s']:.1f} s")
+    print(
+        f"{path.stem}: {len(ref.signals['t_s'])} samples, max relative signal difference {worst:.3g}, "
+        f"wall python {ref.metrics['wall_time_s']:.1f} s, native {nat.metrics['wall_time_s']:.1f} s"
+    )
 
 
 def test_cases_cover_every_model_and_road_type():
@@ -235,25 +337,42 @@ def test_cases_cover_every_model_and_road_type():
             kinds.add(model["model"] + ("_c4c5" if "c5" in model else ""))
     assert frictions == set(road_mod._FRICTION_TYPES)
     assert heights == set(road_mod._HEIGHT_TYPES)
-    assert kinds >= {"burckhardt_c4c5", "yi_burckhardt", "yi_loglinear", "rational", "magic_formula"}
-    assert {CASES[c]["vehicle"]["model"] for c in CASES} == {"car", "quarter_rigid", "quarter_mauer"}
+    assert kinds >= {
+        "burckhardt_c4c5",
+        "yi_burckhardt",
+        "yi_loglinear",
+        "rational",
+        "magic_formula",
+    }
+    assert {CASES[c]["vehicle"]["model"] for c in CASES} == {
+        "car",
+        "quarter_rigid",
+        "quarter_mauer",
+    }
 
 
 # -- building blocks, bit for bit -----------------------------------------------------------------
 
-def _plant(road: road_mod.Road, surfaces, tyre: TyreParams | None = None, model: str = "car") -> NativePlant:
+
+def _plant(
+    road: road_mod.Road, surfaces, tyre: TyreParams | None = None, model: str = "car"
+) -> NativePlant:
     m = mujoco.MjModel.from_xml_path(str(model_path(model)))
     d = mujoco.MjData(m)
-    p = NativePlant(model=m, data=d, road=road, surfaces=surfaces, tyre=tyre or TyreParams(), aero=AeroParams())
+    p = NativePlant(
+        model=m, data=d, road=road, surfaces=surfaces, tyre=tyre or TyreParams(), aero=AeroParams()
+    )
     assert is_native(p)
     return p
 
 
 ALL_MODELS = [tyre_mod.model_from_config(c) for c in MODELS.values()] + [
-    tyre_mod.surface("ice"), tyre_mod.surface("snow", c4=0.5, c5=0.1),
+    tyre_mod.surface("ice"),
+    tyre_mod.surface("snow", c4=0.5, c5=0.1),
     tyre_mod.MagicFormula(b=8.0, c=1.6, d=0.9, e=-0.5, b_y=9.0, c_y=1.1, d_y=0.7, e_y=0.2),
     tyre_mod.YiLogLinear.from_theta(tyre_mod.YI_TABLE_I_THETA),
-    tyre_mod.YiBurckhardt(c1=1.2, c2=25.0, c3=0.5, c4=0.0)]
+    tyre_mod.YiBurckhardt(c1=1.2, c2=25.0, c3=0.5, c4=0.0),
+]
 
 
 def test_hypot_matches_math_hypot():
@@ -263,8 +382,14 @@ def test_hypot_matches_math_hypot():
         a = rnd.uniform(-1, 1) * 2.0 ** rnd.randint(-60, 60)
         b = rnd.uniform(-1, 1) * 2.0 ** rnd.randint(-60, 60)
         assert lib.abs_hypot(a, b) == math.hypot(a, b), (a, b)
-    for a, b in ((0.0, 0.0), (-0.0, 3.0), (5e-324, 1e-320), (1e308, 1e308), (math.inf, math.nan),
-                 (3.0, 4.0)):
+    for a, b in (
+        (0.0, 0.0),
+        (-0.0, 3.0),
+        (5e-324, 1e-320),
+        (1e308, 1e308),
+        (math.inf, math.nan),
+        (3.0, 4.0),
+    ):
         assert lib.abs_hypot(a, b) == math.hypot(a, b)
     assert math.isnan(lib.abs_hypot(math.nan, 1.0))
 
@@ -278,7 +403,7 @@ def test_horizontal_forces_match_bit_for_bit():
         for model in ALL_MODELS:
             plant = _plant(road, [model], tp)
             sc = SurfaceConstants.of(model)
-            for j in range(600):
+            for _j in range(600):
                 speed = rnd.choice([rnd.uniform(0, 3.0), rnd.uniform(0, 40.0), 0.0])
                 ang = rnd.uniform(-0.6, 0.6)
                 vx, vy = speed * math.cos(ang), speed * math.sin(ang)
@@ -287,7 +412,15 @@ def test_horizontal_forces_match_bit_for_bit():
                 load = rnd.choice([rnd.uniform(0, 8000.0), 0.0, -5.0])
                 u = rnd.uniform(-0.3, 0.3) * tp.relaxation_long_m * rnd.choice([0.01, 1.0, 4.0])
                 w = rnd.uniform(-0.3, 0.3) * tp.relaxation_lat_m * rnd.choice([0.0, 0.01, 1.0, 4.0])
-                kw = dict(vx_mps=vx, vy_mps=vy, omega_radps=omega, radius_m=radius, load_n=load, u_m=u, w_m=w)
+                kw = dict(
+                    vx_mps=vx,
+                    vy_mps=vy,
+                    omega_radps=omega,
+                    radius_m=radius,
+                    load_n=load,
+                    u_m=u,
+                    w_m=w,
+                )
                 want = horizontal_forces(tp, sc, **kw)
                 got = plant.native_horizontal_forces(0, **kw)
                 assert got == tuple(float(v) for v in want), (model, kw, want, got)
@@ -299,22 +432,34 @@ FRICTION_FIELDS = [
     road_mod.Uniform(surface="a"),
     road_mod.SplitMu(left="a", right="b", y_split_m=0.1),
     road_mod.MuJump(before="a", after="b", x_jump_m=3.0),
-    road_mod.Patches(base="a", patches=(road_mod.Patch(x0_m=1, x1_m=4, surface="b"),
-                                        road_mod.Patch(x0_m=3, x1_m=6, y0_m=-0.5, y1_m=0.5, surface="c"))),
+    road_mod.Patches(
+        base="a",
+        patches=(
+            road_mod.Patch(x0_m=1, x1_m=4, surface="b"),
+            road_mod.Patch(x0_m=3, x1_m=6, y0_m=-0.5, y1_m=0.5, surface="c"),
+        ),
+    ),
     road_mod.Checkerboard(a="a", b="b", cell_x_m=1.5, cell_y_m=0.7, x0_m=0.25, y0_m=-0.1),
     road_mod.TimeSwitch(before="a", after="b", t_switch_s=0.5),
 ]
 HEIGHT_FIELDS = [
     road_mod.Flat(),
     road_mod.Iso8608(road_class="D", seed=2, length_m=100.0, start_x_m=1.0, ramp_m=4.0),
-    road_mod.Iso8608(road_class="A", seed=0, length_m=20.0, n_min_cpm=0.05, ramp_m=0.0, track_width_m=1.2),
+    road_mod.Iso8608(
+        road_class="A", seed=0, length_m=20.0, n_min_cpm=0.05, ramp_m=0.0, track_width_m=1.2
+    ),
     road_mod.Bump(x_m=2.0, rise_m=0.05, length_m=1.0, y_min_m=-0.2, y_max_m=1.0),
     road_mod.Pothole(x_m=3.0, depth_m=0.05, length_m=0.7),
     road_mod.Sinusoid(amplitude_m=0.02, wavelength_m=2.3, phase_rad=1.1, start_x_m=0.5),
-    road_mod.Composite(parts=(road_mod.Sinusoid(amplitude_m=0.01, wavelength_m=1.7),
-                              road_mod.Composite(parts=(road_mod.Bump(x_m=1.0, rise_m=0.02, length_m=0.5),
-                                                        road_mod.Flat())),
-                              road_mod.Iso8608(road_class="C", seed=9, length_m=30.0, n_min_cpm=0.05))),
+    road_mod.Composite(
+        parts=(
+            road_mod.Sinusoid(amplitude_m=0.01, wavelength_m=1.7),
+            road_mod.Composite(
+                parts=(road_mod.Bump(x_m=1.0, rise_m=0.02, length_m=0.5), road_mod.Flat())
+            ),
+            road_mod.Iso8608(road_class="C", seed=9, length_m=30.0, n_min_cpm=0.05),
+        )
+    ),
 ]
 
 
@@ -329,18 +474,29 @@ def test_road_matches_bit_for_bit(fi):
             x = rnd.choice([rnd.uniform(-5, 80), rnd.uniform(-1, 1), float(rnd.randint(-3, 8))])
             y = rnd.choice([rnd.uniform(-2, 2), 0.0, 0.6, -0.6, -0.1])
             t = rnd.uniform(0, 1)
-            want = (hf.height_m(x_m=x, y_m=y), *hf.slope(x_m=x, y_m=y), ff.surface_index(x_m=x, y_m=y, t_s=t))
+            want = (
+                hf.height_m(x_m=x, y_m=y),
+                *hf.slope(x_m=x, y_m=y),
+                ff.surface_index(x_m=x, y_m=y, t_s=t),
+            )
             got = plant.native_road(x_m=x, y_m=y, t_s=t)
             assert got == tuple(want), (type(ff).__name__, type(hf).__name__, x, y, t, want, got)
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf])
 def test_errors_are_the_python_exceptions(bad):
-    cases = [(road_mod.Checkerboard(a="a", b="b", cell_x_m=1.0, cell_y_m=1.0), road_mod.Flat()),
-             (road_mod.Uniform(surface="a"), road_mod.Iso8608(road_class="B", seed=1, length_m=20.0, n_min_cpm=0.05)),
-             (road_mod.Uniform(surface="a"), road_mod.Sinusoid(amplitude_m=0.01, wavelength_m=2.0))]
+    cases = [
+        (road_mod.Checkerboard(a="a", b="b", cell_x_m=1.0, cell_y_m=1.0), road_mod.Flat()),
+        (
+            road_mod.Uniform(surface="a"),
+            road_mod.Iso8608(road_class="B", seed=1, length_m=20.0, n_min_cpm=0.05),
+        ),
+        (road_mod.Uniform(surface="a"), road_mod.Sinusoid(amplitude_m=0.01, wavelength_m=2.0)),
+    ]
     for ff, hf in cases:
-        plant = _plant(road_mod.Road(friction=ff, height=hf), [tyre_mod.surface("snow")] * len(ff.surfaces))
+        plant = _plant(
+            road_mod.Road(friction=ff, height=hf), [tyre_mod.surface("snow")] * len(ff.surfaces)
+        )
         try:
             hf.height_m(x_m=bad, y_m=0.0)
             ff.surface_index(x_m=bad, y_m=0.0, t_s=0.0)
@@ -352,7 +508,10 @@ def test_errors_are_the_python_exceptions(bad):
             got = None
         except Exception as exc:  # noqa: BLE001
             got = exc
-        assert (type(got), str(got)) == (type(want), str(want)), (type(ff).__name__, type(hf).__name__)
+        assert (type(got), str(got)) == (type(want), str(want)), (
+            type(ff).__name__,
+            type(hf).__name__,
+        )
 
 
 def test_body_velocity_is_mj_object_velocity():
@@ -397,8 +556,11 @@ def test_per_step_outputs_are_shared_arrays_without_allocation(monkeypatch):
 
 
 def test_callback_refuses_another_mjdata():
-    plant = _plant(road_mod.Road(friction=road_mod.Uniform(surface="a")), [tyre_mod.surface("snow")],
-                   model="quarter_rigid")
+    plant = _plant(
+        road_mod.Road(friction=road_mod.Uniform(surface="a")),
+        [tyre_mod.surface("snow")],
+        model="quarter_rigid",
+    )
     other = mujoco.MjData(plant.model)
     with plant.installed():
         mujoco.mj_step(plant.model, other)
@@ -420,8 +582,14 @@ def test_unknown_model_falls_back_to_python_with_one_warning():
     native.warned.clear()
     m = mujoco.MjModel.from_xml_path(str(model_path("quarter_rigid")))
     d = mujoco.MjData(m)
-    kw = dict(model=m, data=d, road=road_mod.Road(friction=road_mod.Uniform(surface="x")),
-              surfaces=[Custom()], tyre=TyreParams(), aero=AeroParams())
+    kw = dict(
+        model=m,
+        data=d,
+        road=road_mod.Road(friction=road_mod.Uniform(surface="x")),
+        surfaces=[Custom()],
+        tyre=TyreParams(),
+        aero=AeroParams(),
+    )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         p1 = NativePlant(**kw)
@@ -435,6 +603,12 @@ def test_missing_library_falls_back(pretend_native_missing):
     m = mujoco.MjModel.from_xml_path(str(model_path("quarter_rigid")))
     d = mujoco.MjData(m)
     with pytest.warns(RuntimeWarning, match="not built"):
-        p = NativePlant(model=m, data=d, road=road_mod.Road(friction=road_mod.Uniform(surface="x")),
-                        surfaces=[tyre_mod.surface("ice")], tyre=TyreParams(), aero=AeroParams())
+        p = NativePlant(
+            model=m,
+            data=d,
+            road=road_mod.Road(friction=road_mod.Uniform(surface="x")),
+            surfaces=[tyre_mod.surface("ice")],
+            tyre=TyreParams(),
+            aero=AeroParams(),
+        )
     assert type(p) is Plant

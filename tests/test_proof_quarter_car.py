@@ -34,14 +34,19 @@ import math
 
 import numpy as np
 import pytest
+from reference_quarter_car import (
+    GRAVITY_MPS2,
+    LI_MASS_KG,
+    LI_WHEEL_INERTIA_KGM2,
+    QuarterCar,
+    TorqueInput,
+    simulate,
+)
 
 from abs_mj import tyre as tyre_mod
 from abs_mj.scenario import Scenario
 from abs_mj.sim import Simulation
 from abs_mj.tyre_force import AeroParams, TyreParams
-
-from reference_quarter_car import (GRAVITY_MPS2, LI_MASS_KG, LI_WHEEL_INERTIA_KGM2, QuarterCar,
-                                   TorqueInput, simulate)
 
 KMH = 1.0 / 3.6
 V0_KMH = 108.0
@@ -100,8 +105,12 @@ def _compare(surface: str, pedal: float, *, dt_s: float = DT_S) -> dict:
     R = float(np.median(radius))
     assert np.ptp(radius) < 1e-5 * R
 
-    car = QuarterCar(surface=_friction_model(surface), radius_m=R, tyre=TyreParams(**cfg["tyre"]),
-                     aero=AeroParams(**cfg["aero"]))
+    car = QuarterCar(
+        surface=_friction_model(surface),
+        radius_m=R,
+        tyre=TyreParams(**cfg["tyre"]),
+        aero=AeroParams(**cfg["aero"]),
+    )
     # Each logged torque is applied by MuJoCo as a zero-order hold over the step starting at its
     # time stamp; a half-step shift turns the linear interpolation into the same mean torque.
     torque = TorqueInput(t, s["torque_nm"][:, 0], shift_s=0.5 * dt_s)
@@ -111,8 +120,17 @@ def _compare(surface: str, pedal: float, *, dt_s: float = DT_S) -> dict:
     # the brake onset; no MuJoCo error is imported into the reference's initial condition.
     v0 = V0_KMH * KMH
     assert math.isclose(float(s["speed_mps"][0]), v0, rel_tol=1e-9)
-    ref = simulate(car, torque, x0_m=float(s["x_m"][0]), v0_mps=v0, omega0_radps=v0 / R, u0_m=0.0,
-                   t0_s=0.0, t_end_s=cfg["sim"]["max_time_s"], stop_speed_mps=cfg["sim"]["stop_speed_mps"])
+    ref = simulate(
+        car,
+        torque,
+        x0_m=float(s["x_m"][0]),
+        v0_mps=v0,
+        omega0_radps=v0 / R,
+        u0_m=0.0,
+        t0_s=0.0,
+        t_end_s=cfg["sim"]["max_time_s"],
+        stop_speed_mps=cfg["sim"]["stop_speed_mps"],
+    )
     assert ref.t_stop is not None
 
     # Stopping distance measured like abs_mj.metrics: from the first log row at or after the
@@ -124,17 +142,29 @@ def _compare(surface: str, pedal: float, *, dt_s: float = DT_S) -> dict:
     sel = t <= min(t_stop_mj, ref.t_stop)
     dv = np.abs(s["speed_mps"][sel] - ref.v(t[sel]))
     k = int(np.argmax(dv))
-    ref_locked_fast = any(name == "lock" and float(ref.v(te)) > cfg["metrics"]["lock_min_speed_kmh"] * KMH
-                          for te, name in ref.events)
-    out = {"d_mj": d_mj, "d_ref": d_ref, "rel": (d_mj - d_ref) / d_ref, "max_dv": float(dv[k]),
-           "t_max_dv": float(t[sel][k]), "t_stop_mj": t_stop_mj, "t_stop_ref": float(ref.t_stop),
-           "lock_time_mj": float(r.metrics["lock_time_above_15kmh_s"]["fl"]),
-           "ref_locked_fast": ref_locked_fast, "ref_events": ref.events}
-    print(f"\n{surface} pedal {pedal} dt {dt_s * 1e3:g} ms: stopping distance MuJoCo {d_mj:.4f} m, "
-          f"reference {d_ref:.4f} m, gap {out['rel'] * 100:+.4f} %; max |dv| {out['max_dv']:.4f} m/s "
-          f"at t = {out['t_max_dv']:.3f} s; stop at {t_stop_mj:.4f} / {ref.t_stop:.4f} s; "
-          f"locked above 15 km/h {out['lock_time_mj']:.3f} s; reference modes "
-          f"{[(round(te, 4), n) for te, n in ref.events]}")
+    ref_locked_fast = any(
+        name == "lock" and float(ref.v(te)) > cfg["metrics"]["lock_min_speed_kmh"] * KMH
+        for te, name in ref.events
+    )
+    out = {
+        "d_mj": d_mj,
+        "d_ref": d_ref,
+        "rel": (d_mj - d_ref) / d_ref,
+        "max_dv": float(dv[k]),
+        "t_max_dv": float(t[sel][k]),
+        "t_stop_mj": t_stop_mj,
+        "t_stop_ref": float(ref.t_stop),
+        "lock_time_mj": float(r.metrics["lock_time_above_15kmh_s"]["fl"]),
+        "ref_locked_fast": ref_locked_fast,
+        "ref_events": ref.events,
+    }
+    print(
+        f"\n{surface} pedal {pedal} dt {dt_s * 1e3:g} ms: stopping distance MuJoCo {d_mj:.4f} m, "
+        f"reference {d_ref:.4f} m, gap {out['rel'] * 100:+.4f} %; max |dv| {out['max_dv']:.4f} m/s "
+        f"at t = {out['t_max_dv']:.3f} s; stop at {t_stop_mj:.4f} / {ref.t_stop:.4f} s; "
+        f"locked above 15 km/h {out['lock_time_mj']:.3f} s; reference modes "
+        f"{[(round(te, 4), n) for te, n in ref.events]}"
+    )
     return out
 
 
@@ -145,7 +175,9 @@ CASES = [
     # 1091 N m, would lock it)
     pytest.param("wet_asphalt", 0.2, False, id="wet_asphalt-pedal0.2-rolling"),
     # Li's defined road (Rational, mu* 0.6 at s* 0.4): R mu* Fz = 706 N m
-    pytest.param("defined", 0.15, False, id="li_defined_road-pedal0.15-rolling"),  # 545 N m, s ~ 0.19
+    pytest.param(
+        "defined", 0.15, False, id="li_defined_road-pedal0.15-rolling"
+    ),  # 545 N m, s ~ 0.19
     pytest.param("defined", 0.5, True, id="li_defined_road-pedal0.5-locked"),  # 1818 N m
 ]
 

@@ -17,11 +17,14 @@ from abs_mj.sim import Simulation
 pytestmark = pytest.mark.skipif(not native_available(), reason="native library not built")
 
 CASES = [  # full-car scenarios with the native hydraulic brakes (the quiet path needs both native)
-    ("split_mu_100_abs", {"sim": {"max_time_s": 2.0}}),              # split mu, rule_based
-    ("split_dry_ice_50_lane_keep", {"sim": {"max_time_s": 1.5}}),   # lane-keeping driver instants
-    ("stop_100_dry_asphalt_abs", {"vehicle": {"initial_speed_kmh": 20.0}}),  # to standstill and hold
+    ("split_mu_100_abs", {"sim": {"max_time_s": 2.0}}),  # split mu, rule_based
+    ("split_dry_ice_50_lane_keep", {"sim": {"max_time_s": 1.5}}),  # lane-keeping driver instants
+    (
+        "stop_100_dry_asphalt_abs",
+        {"vehicle": {"initial_speed_kmh": 20.0}},
+    ),  # to standstill and hold
     ("mu_jump_high_to_low", {"sim": {"max_time_s": 2.0}}),
-    ("rough_C_ice", {"sim": {"max_time_s": 1.5}}),                   # ISO 8608 road, ice segment
+    ("rough_C_ice", {"sim": {"max_time_s": 1.5}}),  # ISO 8608 road, ice segment
     ("checkerboard_dry_ice", {"sim": {"max_time_s": 1.5}, "controller": {"name": "pi_slip"}}),
 ]
 
@@ -61,7 +64,9 @@ def test_quiet_steps_equal_the_python_loop(name, changes, monkeypatch):
 
 def _text(mapping) -> str:
     """JSON text of a mapping without the wall time (NaN == NaN there, unlike in dict equality)."""
-    return json.dumps({k: v for k, v in mapping.items() if k != "wall_time_s"}, sort_keys=True, default=str)
+    return json.dumps(
+        {k: v for k, v in mapping.items() if k != "wall_time_s"}, sort_keys=True, default=str
+    )
 
 
 class Spoil:

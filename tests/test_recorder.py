@@ -35,10 +35,17 @@ def test_rows_read_during_the_run_equal_the_finished_columns():
     s = r.signals
     v = s["wheel_speed_mps"]
     ok = v > 0.5
-    assert np.allclose(s["wheel_slip"][ok], 1.0 - (s["omega_radps"] * s["radius_m"])[ok] / v[ok], rtol=0, atol=1e-15)
+    assert np.allclose(
+        s["wheel_slip"][ok],
+        1.0 - (s["omega_radps"] * s["radius_m"])[ok] / v[ok],
+        rtol=0,
+        atol=1e-15,
+    )
     assert np.all(s["wheel_slip"][~ok] == 0.0)
     loaded = s["fz_n"] > 0
-    assert np.allclose(s["mu_used"][loaded], np.hypot(s["fx_n"], s["fy_n"])[loaded] / s["fz_n"][loaded], rtol=1e-15)
+    assert np.allclose(
+        s["mu_used"][loaded], np.hypot(s["fx_n"], s["fy_n"])[loaded] / s["fz_n"][loaded], rtol=1e-15
+    )
     assert 0.5 < s["mu_used"].max() < 1.3  # dry side of split mu, peak 1.17
 
 
@@ -47,7 +54,10 @@ class TwinRecorder:
 
     def start(self, sim):
         from abs_mj.sim import _Recorder
-        self.twin = _Recorder(n_wheels=len(sim.wheels), capacity=100_000)  # no plant: per-array copies
+
+        self.twin = _Recorder(
+            n_wheels=len(sim.wheels), capacity=100_000
+        )  # no plant: per-array copies
 
     def sample(self, sim, recorder, i):
         self.block_path = recorder._block is not None
@@ -67,9 +77,11 @@ def test_block_copy_of_the_native_plant_equals_the_per_array_copies():
     twin = TwinRecorder()
     sim = Simulation(sc, observers=[twin])
     from abs_mj.native_plant import is_native
+
     r = sim.run()
     if not is_native(sim.plant):
         import pytest
+
         pytest.skip("native plant not built: only the plain path runs")
     assert twin.block_path
     for key, col in r.signals.items():

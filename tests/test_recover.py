@@ -57,7 +57,10 @@ def test_a_truncated_log_keeps_every_whole_chunk(full_log, tmp_path, fraction):
     assert sum(rec.messages.values()) == sum(map(len, kept.values()))
     assert not rec.had_footer and 0 < rec.read_to < rec.size
     text = rec.text()
-    assert f"the last {rec.size - rec.read_to} of {len(cut.read_bytes())} bytes could not be read" in text
+    assert (
+        f"the last {rec.size - rec.read_to} of {len(cut.read_bytes())} bytes could not be read"
+        in text
+    )
     assert "/metrics" in text  # the run's result was in the lost tail
 
 

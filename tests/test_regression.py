@@ -25,22 +25,37 @@ def _params():
 def test_against_baseline(case):
     old = DATA["cases"].get(case.key)
     if old is None:
-        pytest.fail(f"{case.key}: no stored baseline; run `abs-mj baseline --update` and commit the JSON")
+        pytest.fail(
+            f"{case.key}: no stored baseline; run `abs-mj baseline --update` and commit the JSON"
+        )
     problems = regression.compare(case.key, old, regression.measure(case), DATA.get("tolerances"))
     assert not problems, "\n".join(problems)
 
 
 def test_compare_reports_old_new_and_tolerance():
     msgs = regression.compare("x/y", {"stopping_distance_m": 50.0}, {"stopping_distance_m": 51.0})
-    assert len(msgs) == 1 and "old 50.0000" in msgs[0] and "new 51.0000" in msgs[0] and "tolerance" in msgs[0]
-    assert regression.compare("x/y", {"stopping_distance_m": 50.0}, {"stopping_distance_m": 50.2}) == []
+    assert (
+        len(msgs) == 1
+        and "old 50.0000" in msgs[0]
+        and "new 51.0000" in msgs[0]
+        and "tolerance" in msgs[0]
+    )
+    assert (
+        regression.compare("x/y", {"stopping_distance_m": 50.0}, {"stopping_distance_m": 50.2})
+        == []
+    )
 
 
 def test_compare_a_run_that_still_does_not_stop_passes_and_one_that_stops_now_fails():
     nan = float("nan")
     # the baseline file stores NaN as null; a fresh measurement has NaN
-    assert regression.compare("x/y", {"stopping_distance_m": None}, {"stopping_distance_m": nan}) == []
-    assert regression.compare("x/y", {"stopping_distance_m": None}, {"stopping_distance_m": None}) == []
+    assert (
+        regression.compare("x/y", {"stopping_distance_m": None}, {"stopping_distance_m": nan}) == []
+    )
+    assert (
+        regression.compare("x/y", {"stopping_distance_m": None}, {"stopping_distance_m": None})
+        == []
+    )
     msgs = regression.compare("x/y", {"stopping_distance_m": None}, {"stopping_distance_m": 80.0})
     assert len(msgs) == 1 and "not finite" in msgs[0]
     msgs = regression.compare("x/y", {"stopping_distance_m": 80.0}, {"stopping_distance_m": nan})

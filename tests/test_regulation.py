@@ -11,8 +11,11 @@ from abs_mj import tyre
 
 class _R:
     def __init__(self, t, v, slip):
-        self.signals = {"t_s": np.asarray(t, float), "speed_mps": np.asarray(v, float),
-                        "wheel_slip": np.asarray(slip, float)}
+        self.signals = {
+            "t_s": np.asarray(t, float),
+            "speed_mps": np.asarray(v, float),
+            "wheel_slip": np.asarray(slip, float),
+        }
 
 
 def test_time_between_interpolates_crossings():
@@ -27,9 +30,9 @@ def test_longest_lock_counts_continuous_spells_above_the_speed():
     v = np.full_like(t, 20.0)
     v[60:] = 1.0  # below 15 km/h from 0.6 s
     slip = np.zeros((len(t), 4))
-    slip[10:15, 1] = 1.0   # 50 ms lock
-    slip[20:40, 2] = 1.0   # 200 ms lock
-    slip[55:90, 3] = 1.0   # 50 ms above 15 km/h, the rest below
+    slip[10:15, 1] = 1.0  # 50 ms lock
+    slip[20:40, 2] = 1.0  # 200 ms lock
+    slip[55:90, 3] = 1.0  # 50 ms above 15 km/h, the rest below
     r = _R(t, v, slip)
     assert reg.longest_lock_s(r, wheels=[1], min_speed_kmh=15) == pytest.approx(0.05)
     assert reg.longest_lock_s(r, wheels=range(4), min_speed_kmh=15) == pytest.approx(0.20)
@@ -71,6 +74,11 @@ def test_certify_refuses_an_unknown_preset_before_running():
 def test_certify_scenarios_carry_the_preset():
     from abs_mj.regulation import _scenario
 
-    sc = _scenario(name="x", friction={"type": "uniform", "surface": "snow"}, speed_kmh=50.0,
-                   controller="msmes_afsmc", preset="paper")
+    sc = _scenario(
+        name="x",
+        friction={"type": "uniform", "surface": "snow"},
+        speed_kmh=50.0,
+        controller="msmes_afsmc",
+        preset="paper",
+    )
     assert sc.config["controller"]["preset"] == "paper"

@@ -7,12 +7,16 @@ import json
 
 import pytest
 
-from abs_mj import scenarios
-from abs_mj import cli, replay
+from abs_mj import cli, replay, scenarios
 from abs_mj.log import McapLogger, read_run
 from abs_mj.sim import Simulation
 
-SCENARIOS = ("stop_100_dry_asphalt_fixed_40bar", "quarter_li_defined_road", "split_mu_100", "split_mu_100+rule_based")
+SCENARIOS = (
+    "stop_100_dry_asphalt_fixed_40bar",
+    "quarter_li_defined_road",
+    "split_mu_100",
+    "split_mu_100+rule_based",
+)
 SHORT_TOML = """\
 name = "short_quarter"
 description = "a short quarter-car stop for the CLI tests"
@@ -53,7 +57,11 @@ def test_rule_based_log_has_internals(logs):
     assert len(rows) == len(log.control_steps) > 300
     assert {"fl", "fr", "rl", "rr", "reference_speed_mps", "t_s"} <= set(rows[100])
     assert "phase" in rows[100]["fl"]
-    kinds = {log.control_steps[k][w]["command"] for k in range(len(log.control_steps)) for w in log.wheels}
+    kinds = {
+        log.control_steps[k][w]["command"]
+        for k in range(len(log.control_steps))
+        for w in log.wheels
+    }
     assert "valve" in kinds  # the ABS did intervene
 
 
@@ -110,19 +118,29 @@ def test_rerun_reports_differences(logs):
     log._signals = None
     res = replay.rerun(log)
     assert not res.identical
-    assert any(d.startswith(f"/wheels[{k}]") and "fl.slip_x" in d for d in res.differences), res.differences
+    assert any(d.startswith(f"/wheels[{k}]") and "fl.slip_x" in d for d in res.differences), (
+        res.differences
+    )
     top = res.signals[0]
-    assert top.name == "slip_x[fl]" and abs(top.max_abs - 1e-3) < 1e-9 and top.t_s == pytest.approx(rows[k][1]["t_s"])
+    assert (
+        top.name == "slip_x[fl]"
+        and abs(top.max_abs - 1e-3) < 1e-9
+        and top.t_s == pytest.approx(rows[k][1]["t_s"])
+    )
     assert "DIFFERENT" in res.text()
 
 
 def test_compare_two_runs(logs):
-    text = replay.compare(str(logs["split_mu_100"][0]), str(logs["stop_100_dry_asphalt_fixed_40bar"][0]))
+    text = replay.compare(
+        str(logs["split_mu_100"][0]), str(logs["stop_100_dry_asphalt_fixed_40bar"][0])
+    )
     assert "split_mu_100" in text and "fixed_pressure" in text
     assert "max_abs_yaw_rate_dps" in text and "lock_time_above_15kmh_s.fr" in text
     assert "largest signal differences" in text
     assert any(ln.startswith("yaw_rate_radps ") for ln in text.splitlines()), text
-    many = replay.compare(str(logs["split_mu_100"][0]), str(logs["stop_100_dry_asphalt_fixed_40bar"][0]), top=100)
+    many = replay.compare(
+        str(logs["split_mu_100"][0]), str(logs["stop_100_dry_asphalt_fixed_40bar"][0]), top=100
+    )
     assert any(ln.startswith("yaw_rad ") for ln in many.splitlines())
     assert len(many.splitlines()) > len(text.splitlines())
     same = replay.compare(str(logs["split_mu_100"][0]), str(logs["split_mu_100"][0]))
@@ -130,6 +148,7 @@ def test_compare_two_runs(logs):
 
 
 # -- the command line ---------------------------------------------------------------------------------------
+
 
 @pytest.fixture
 def short_toml(tmp_path):
@@ -165,7 +184,9 @@ def test_cli_run_default_path_and_no_mcap(short_toml, tmp_path, monkeypatch, cap
     assert abs((log.signals["t_s"][2] - log.signals["t_s"][1]) - every) < 1e-9
     capsys.readouterr()
     # a thinned log still reruns identically (compared at the logged rows)
-    assert cli.main(["replay", str(tmp_path / "runs" / "short_quarter-none-0.mcap"), "--rerun"]) == 0
+    assert (
+        cli.main(["replay", str(tmp_path / "runs" / "short_quarter-none-0.mcap"), "--rerun"]) == 0
+    )
     assert "IDENTICAL" in capsys.readouterr().out
 
 
@@ -194,12 +215,17 @@ def test_cli_replay_compare_info(short_toml, logs, tmp_path, capsys):
 
 # -- over the CAN bridge ----------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name,max_time", [("split_mu_100_can", 1.0), ("split_mu_100_can_faults", 2.0)])
+
+@pytest.mark.parametrize(
+    "name,max_time", [("split_mu_100_can", 1.0), ("split_mu_100_can_faults", 2.0)]
+)
 def test_can_run_replays_frame_for_frame(tmp_path, name, max_time):
     sc = scenarios.load(name).replace(sim={"max_time_s": max_time})
     path = tmp_path / f"{name}.mcap"
     with McapLogger(path) as lg:
-        result = replay.build_simulation(sc, observers=[lg]).run()  # as abs-mj run builds it: CAN path
+        result = replay.build_simulation(
+            sc, observers=[lg]
+        ).run()  # as abs-mj run builds it: CAN path
     assert result.error is None
     log = read_run(path)
     assert log.run_info["control_path"] == "CanControlPath" and len(log.can_frames) > 1000
@@ -217,6 +243,7 @@ def test_can_run_replays_frame_for_frame(tmp_path, name, max_time):
         assert any("command frames equal byte for byte" in n for n in res.notes)
     # tamper with one logged wheel-speed frame: the decoded measurement no longer matches
     from abs_mj.can_bridge import dbc
+
     ws_id = dbc.Codec().frame_id(dbc.WHEEL_SPEEDS_FRONT)
     rows = log.messages["/can"]
     k = next(i for i, (_, f) in enumerate(rows) if f["arbitration_id"] == ws_id and f["t_s"] > 0.5)

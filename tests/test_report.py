@@ -6,9 +6,7 @@ from pathlib import Path
 
 import pytest
 
-
-from abs_mj import scenarios
-from abs_mj import cli, report, scene
+from abs_mj import cli, report, scenarios, scene
 from abs_mj.log import McapLogger, read_run
 from abs_mj.sim import Simulation
 
@@ -32,12 +30,24 @@ def _png_ok(p: Path) -> None:
 def test_report_figures_and_summary(split_log, tmp_path):
     rep = report.write_report(read_run(split_log), tmp_path / "rep", video="none")
     names = {p.name for p in rep.files}
-    assert {"speeds.png", "slip.png", "brakes.png", "friction.png", "path.png", "summary.txt"} == names
+    assert {
+        "speeds.png",
+        "slip.png",
+        "brakes.png",
+        "friction.png",
+        "path.png",
+        "summary.txt",
+    } == names
     for p in rep.files:
         if p.suffix == ".png":
             _png_ok(p)
     text = (tmp_path / "rep" / "summary.txt").read_text()
-    assert "split_mu_100" in text and "max yaw rate" in text and "lock_start" in text and "brake_onset" in text
+    assert (
+        "split_mu_100" in text
+        and "max yaw rate" in text
+        and "lock_start" in text
+        and "brake_onset" in text
+    )
     assert "mujoco" in text
 
 
@@ -47,7 +57,13 @@ def test_report_quarter_car_has_no_path_plot(tmp_path):
     with McapLogger(path) as lg:
         Simulation(sc, observers=[lg]).run()
     rep = report.write_report(read_run(path), tmp_path / "rep", video="none")
-    assert {p.name for p in rep.files} == {"speeds.png", "slip.png", "brakes.png", "friction.png", "summary.txt"}
+    assert {p.name for p in rep.files} == {
+        "speeds.png",
+        "slip.png",
+        "brakes.png",
+        "friction.png",
+        "summary.txt",
+    }
 
 
 def test_report_video(split_log, tmp_path, capsys):
@@ -66,7 +82,12 @@ def test_report_video(split_log, tmp_path, capsys):
 
 def test_report_without_renderer_says_why(split_log, tmp_path, monkeypatch):
     monkeypatch.setattr(scene, "render_frame", lambda *a, **k: None)
-    monkeypatch.setattr(scene, "last_render_error", lambda: "no OpenGL context could be created (test)")
+    monkeypatch.setattr(
+        scene, "last_render_error", lambda: "no OpenGL context could be created (test)"
+    )
     files, notes = report.render_video(read_run(split_log), tmp_path, mode="auto")
     assert files == []
-    assert any("video skipped: no offscreen renderer (no OpenGL context could be created (test))" in n for n in notes)
+    assert any(
+        "video skipped: no offscreen renderer (no OpenGL context could be created (test))" in n
+        for n in notes
+    )

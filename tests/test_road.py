@@ -58,8 +58,14 @@ def octave_band_errors(road_class: str) -> np.ndarray:
     k = "ABCDEFGH".index(road_class)
     gds = []
     for seed in range(PSD_SEEDS * k, PSD_SEEDS * (k + 1)):  # different seeds for every class
-        x, z = iso8608_profile(road_class=road_class, length_m=PSD_LENGTH_M, dx_m=PSD_DX_M, seed=seed,
-                               n_min_cpm=N_MIN, n_max_cpm=N_MAX)
+        x, z = iso8608_profile(
+            road_class=road_class,
+            length_m=PSD_LENGTH_M,
+            dx_m=PSD_DX_M,
+            seed=seed,
+            n_min_cpm=N_MIN,
+            n_max_cpm=N_MAX,
+        )
         n, gd = psd_welch(x, z, nperseg=PSD_NPERSEG)
         gds.append(gd)
     gd = np.mean(gds, axis=0)
@@ -87,16 +93,21 @@ def test_gd0_class_values():
 @pytest.mark.parametrize("road_class", list("ABCDEFGH"))
 def test_iso8608_psd_within_20_percent_in_every_octave(road_class):
     errs = octave_band_errors(road_class)
-    assert np.all(np.abs(errs) < 0.20), f"class {road_class}: octave errors {np.round(100 * errs, 1)} %"
+    assert np.all(np.abs(errs) < 0.20), (
+        f"class {road_class}: octave errors {np.round(100 * errs, 1)} %"
+    )
 
 
 @pytest.mark.parametrize("road_class", list("ABCDEFGH"))
 def test_iso8608_rms_matches_band_integral(road_class):
     expected = iso8608_rms(road_class=road_class, n_min_cpm=N_MIN, n_max_cpm=N_MAX)
     # closed form: sqrt(Gd0 n0^2 (1/n_min - 1/n_max))
-    assert expected == pytest.approx(math.sqrt(iso8608_gd0(road_class) * 0.01 * (1 / N_MIN - 1 / N_MAX)))
-    x, z = iso8608_profile(road_class=road_class, length_m=300.0, dx_m=0.05, seed=11,
-                           n_min_cpm=N_MIN, n_max_cpm=N_MAX)
+    assert expected == pytest.approx(
+        math.sqrt(iso8608_gd0(road_class) * 0.01 * (1 / N_MIN - 1 / N_MAX))
+    )
+    x, z = iso8608_profile(
+        road_class=road_class, length_m=300.0, dx_m=0.05, seed=11, n_min_cpm=N_MIN, n_max_cpm=N_MAX
+    )
     assert abs(z.mean()) < 1e-9
     # Over one full period this is exact by construction (each harmonic carries the PSD integral of
     # its bin), so it catches amplitude or band-edge slips rather than estimator noise.
@@ -111,7 +122,9 @@ def test_iso8608_rms_matches_band_integral(road_class):
 
 def test_class_c_rms_value():
     # Anchor against a hand calculation: class C over 0.011..2.83 c/m is about 15 mm RMS.
-    assert iso8608_rms(road_class="C", n_min_cpm=N_MIN, n_max_cpm=N_MAX) == pytest.approx(0.01522, rel=1e-3)
+    assert iso8608_rms(road_class="C", n_min_cpm=N_MIN, n_max_cpm=N_MAX) == pytest.approx(
+        0.01522, rel=1e-3
+    )
 
 
 def test_psd_welch_units_on_a_known_sine():
@@ -120,7 +133,7 @@ def test_psd_welch_units_on_a_known_sine():
     z = 0.01 * np.sin(2 * np.pi * 0.5 * x)
     n, gd = psd_welch(x, z, nperseg=4096)
     assert n[np.argmax(gd)] == pytest.approx(0.5, abs=n[1])
-    assert np.sum(gd) * (n[1] - n[0]) == pytest.approx(0.5 * 0.01 ** 2, rel=0.02)
+    assert np.sum(gd) * (n[1] - n[0]) == pytest.approx(0.5 * 0.01**2, rel=0.02)
     with pytest.raises(ParameterError, match="uniformly spaced"):
         psd_welch(np.r_[x[:100], x[101:200]], z[:199])
 
@@ -137,7 +150,11 @@ def test_profile_is_deterministic_bit_for_bit():
     assert a[0].tobytes() == b[0].tobytes() and a[1].tobytes() == b[1].tobytes()
     assert a[0].shape == (6000,) and a[0][1] == pytest.approx(0.05)
     assert not np.allclose(a[1], c[1])
-    f1, f2, f3 = Iso8608(road_class="D", seed=7), Iso8608(road_class="D", seed=7), Iso8608(road_class="D", seed=8)
+    f1, f2, f3 = (
+        Iso8608(road_class="D", seed=7),
+        Iso8608(road_class="D", seed=7),
+        Iso8608(road_class="D", seed=8),
+    )
     assert f1 == f2 and f1 != f3
     for got, want in zip(f1.tracks(), f2.tracks()):
         assert got.tobytes() == want.tobytes()
@@ -174,8 +191,12 @@ def test_interpolation_between_and_outside_tracks():
     assert f.height_m(x_m=xi, y_m=3.0) == pytest.approx(zl[i], abs=1e-12)  # held outside
     assert f.height_m(x_m=xi, y_m=-3.0) == pytest.approx(zr[i], abs=1e-12)
     # halfway between samples along x: the mean of the two
-    assert f.height_m(x_m=xi + 0.025, y_m=0.8) == pytest.approx(0.5 * (zl[i] + zl[i + 1]), abs=1e-12)
-    assert f.slope(x_m=xi + 0.01, y_m=0.0)[1] == pytest.approx((zl[i] - zr[i] + 0.2 * (zl[i + 1] - zl[i] - zr[i + 1] + zr[i])) / 1.6, abs=1e-9)
+    assert f.height_m(x_m=xi + 0.025, y_m=0.8) == pytest.approx(
+        0.5 * (zl[i] + zl[i + 1]), abs=1e-12
+    )
+    assert f.slope(x_m=xi + 0.01, y_m=0.0)[1] == pytest.approx(
+        (zl[i] - zr[i] + 0.2 * (zl[i + 1] - zl[i] - zr[i + 1] + zr[i])) / 1.6, abs=1e-9
+    )
     assert f.slope(x_m=xi + 0.01, y_m=2.0)[1] == 0.0
 
 
@@ -197,18 +218,27 @@ def test_iso8608_flat_before_start_ramp_and_seamless_wrap():
     x, zl, _ = f.tracks()
     assert f.height_m(x_m=-5.0, y_m=0.7) == 0.0 and f.height_m(x_m=10.0, y_m=0.7) == 0.0
     assert f.slope(x_m=9.0, y_m=0.7) == (0.0, 0.0)
-    assert abs(f.height_m(x_m=10.001, y_m=0.775)) < 1e-6 * max(1.0, np.abs(zl).max())  # ramp starts at zero
+    assert abs(f.height_m(x_m=10.001, y_m=0.775)) < 1e-6 * max(
+        1.0, np.abs(zl).max()
+    )  # ramp starts at zero
     j = int(round(20.0 / 0.05))  # fully faded in after 4 m
     assert f.height_m(x_m=10.0 + j * 0.05, y_m=0.775) == pytest.approx(zl[j], abs=1e-12)
     period = 300.0
     end = 10.0 + period
     step = abs(f.height_m(x_m=end + 1e-6, y_m=0.775) - f.height_m(x_m=end - 1e-6, y_m=0.775))
     assert step < 1e-4  # periodic profile: no step where it repeats
-    assert f.height_m(x_m=end + 123.4, y_m=0.3) == pytest.approx(f.height_m(x_m=10.0 + 123.4, y_m=0.3), abs=1e-9)
+    assert f.height_m(x_m=end + 123.4, y_m=0.3) == pytest.approx(
+        f.height_m(x_m=10.0 + 123.4, y_m=0.3), abs=1e-9
+    )
 
 
 def test_iso8608_grid_matches_scalar_heights():
-    f = Composite(parts=(Iso8608(road_class="C", seed=1), Bump(x_m=20.0, rise_m=0.05, length_m=2.0, y_min_m=0.0)))
+    f = Composite(
+        parts=(
+            Iso8608(road_class="C", seed=1),
+            Bump(x_m=20.0, rise_m=0.05, length_m=2.0, y_min_m=0.0),
+        )
+    )
     g = f.grid(x_min_m=-2.0, x_max_m=40.0, y_min_m=-2.0, y_max_m=2.0, nx=211, ny=9)
     assert g.shape == (9, 211)
     xs, ys = np.linspace(-2.0, 40.0, 211), np.linspace(-2.0, 2.0, 9)
@@ -220,7 +250,9 @@ def test_iso8608_grid_matches_scalar_heights():
 
 
 def test_iso8608_validation_messages():
-    with pytest.raises(ParameterError, match=r"Iso8608.road_class: must be one of 'A'.*'H', got 'c'"):
+    with pytest.raises(
+        ParameterError, match=r"Iso8608.road_class: must be one of 'A'.*'H', got 'c'"
+    ):
         Iso8608(road_class="c", seed=1)
     with pytest.raises(ParameterError, match=r"Iso8608.seed: must be an integer >= 0"):
         Iso8608(road_class="C", seed=-1)
@@ -265,20 +297,32 @@ def test_mu_jump():
 
 def test_patches_edges_and_overlap_order():
     mauer = Patches(base="dry_asphalt", patches=(Patch(x0_m=14.0, x1_m=26.0, surface="ice"),))
-    assert [name_at(mauer, x, 0.7) for x in (13.99, 14.0, 25.99, 26.0)] == ["dry_asphalt", "ice", "ice", "dry_asphalt"]
+    assert [name_at(mauer, x, 0.7) for x in (13.99, 14.0, 25.99, 26.0)] == [
+        "dry_asphalt",
+        "ice",
+        "ice",
+        "dry_asphalt",
+    ]
     assert name_at(mauer, 20.0, -50.0) == "ice"  # default y range is the whole width
-    p = Patches(base="dry", patches=[
-        Patch(x0_m=0.0, x1_m=10.0, y0_m=-1.0, y1_m=1.0, surface="wet"),
-        Patch(x0_m=5.0, x1_m=15.0, y0_m=0.0, y1_m=2.0, surface="ice"),
-        Patch(x0_m=12.0, x1_m=13.0, surface="dry"),
-    ])
+    p = Patches(
+        base="dry",
+        patches=[
+            Patch(x0_m=0.0, x1_m=10.0, y0_m=-1.0, y1_m=1.0, surface="wet"),
+            Patch(x0_m=5.0, x1_m=15.0, y0_m=0.0, y1_m=2.0, surface="ice"),
+            Patch(x0_m=12.0, x1_m=13.0, surface="dry"),
+        ],
+    )
     assert isinstance(p.patches, tuple)
     assert p.surfaces == ("dry", "wet", "ice")
     assert name_at(p, 2.0, 0.5) == "wet"
     assert name_at(p, 6.0, 0.5) == "ice"  # later patch wins in the overlap
     assert name_at(p, 6.0, -0.5) == "wet"
     assert name_at(p, 12.5, 0.5) == "dry"  # the last patch wins again
-    assert name_at(p, 10.0, -0.5) == "dry" and name_at(p, 5.0, 1.0) == "ice" and name_at(p, 4.99, 1.0) == "dry"
+    assert (
+        name_at(p, 10.0, -0.5) == "dry"
+        and name_at(p, 5.0, 1.0) == "ice"
+        and name_at(p, 4.99, 1.0) == "dry"
+    )
     assert name_at(p, 0.0, -1.0) == "wet" and name_at(p, 0.0, 1.0) == "dry"  # half-open at y1
 
 
@@ -289,7 +333,9 @@ def test_checkerboard_cells():
     assert name_at(c, 0.1, -0.1) == "ice"  # (0, -1): left and right wheels differ
     assert name_at(c, 5.1, -0.1) == "dry_asphalt"  # (1, -1)
     assert name_at(c, -0.1, 0.1) == "ice"  # (-1, 0): the pattern continues before x0
-    assert name_at(c, 4.999, 1.999) == "dry_asphalt" and name_at(c, 5.0, 2.0) == "dry_asphalt"  # (1, 1)
+    assert (
+        name_at(c, 4.999, 1.999) == "dry_asphalt" and name_at(c, 5.0, 2.0) == "dry_asphalt"
+    )  # (1, 1)
     shifted = Checkerboard(a="a", b="b", cell_x_m=5.0, cell_y_m=2.0, x0_m=2.0)
     assert name_at(shifted, 1.9, 0.1) == "b" and name_at(shifted, 2.0, 0.1) == "a"
 
@@ -308,9 +354,14 @@ ZONE_FIELDS = [
     SplitMu(left="dry_asphalt", right="ice", y_split_m=0.3),
     SplitMu(left="dry_asphalt", right="ice", y_split_m=50.0),  # split outside the area
     MuJump(before="dry_asphalt", after="ice", x_jump_m=30.0),
-    Patches(base="dry", patches=(Patch(x0_m=14, x1_m=26, surface="ice"),
-                                 Patch(x0_m=20, x1_m=80, y0_m=-0.5, y1_m=3.0, surface="wet"),
-                                 Patch(x0_m=-10, x1_m=5, y0_m=1.0, y1_m=1.5, surface="ice"))),
+    Patches(
+        base="dry",
+        patches=(
+            Patch(x0_m=14, x1_m=26, surface="ice"),
+            Patch(x0_m=20, x1_m=80, y0_m=-0.5, y1_m=3.0, surface="wet"),
+            Patch(x0_m=-10, x1_m=5, y0_m=1.0, y1_m=1.5, surface="ice"),
+        ),
+    ),
     Checkerboard(a="a", b="b", cell_x_m=7.0, cell_y_m=1.5, x0_m=1.0),
     TimeSwitch(before="wet_cobblestone", after="dry_asphalt", t_switch_s=4.0),
 ]
@@ -321,11 +372,16 @@ def test_zones_tile_the_area_without_gaps_or_overlaps(field):
     area = dict(x_min_m=-5.0, x_max_m=60.0, y_min_m=-2.0, y_max_m=2.5)
     zones = field.zones(**area)
     total = (area["x_max_m"] - area["x_min_m"]) * (area["y_max_m"] - area["y_min_m"])
-    assert sum((x1 - x0) * (y1 - y0) for x0, x1, y0, y1, _ in zones) == pytest.approx(total, rel=1e-12)
+    assert sum((x1 - x0) * (y1 - y0) for x0, x1, y0, y1, _ in zones) == pytest.approx(
+        total, rel=1e-12
+    )
     for k, (x0, x1, y0, y1, idx) in enumerate(zones):
-        assert area["x_min_m"] <= x0 < x1 <= area["x_max_m"] and area["y_min_m"] <= y0 < y1 <= area["y_max_m"]
+        assert (
+            area["x_min_m"] <= x0 < x1 <= area["x_max_m"]
+            and area["y_min_m"] <= y0 < y1 <= area["y_max_m"]
+        )
         assert 0 <= idx < len(field.surfaces)
-        for a0, a1, b0, b1, _ in zones[k + 1:]:
+        for a0, a1, b0, b1, _ in zones[k + 1 :]:
             overlap = max(0.0, min(x1, a1) - max(x0, a0)) * max(0.0, min(y1, b1) - max(y0, b0))
             assert overlap == 0.0
     # every point lies in exactly one zone, and that zone tells the truth about the field at t = 0
@@ -337,7 +393,14 @@ def test_zones_tile_the_area_without_gaps_or_overlaps(field):
 
 
 def test_zones_are_merged_and_area_is_checked():
-    assert len(MuJump(before="a", after="b", x_jump_m=10.0).zones(x_min_m=0, x_max_m=20, y_min_m=-1, y_max_m=1)) == 2
+    assert (
+        len(
+            MuJump(before="a", after="b", x_jump_m=10.0).zones(
+                x_min_m=0, x_max_m=20, y_min_m=-1, y_max_m=1
+            )
+        )
+        == 2
+    )
     assert len(Uniform(surface="a").zones(x_min_m=0, x_max_m=20, y_min_m=-1, y_max_m=1)) == 1
     with pytest.raises(ParameterError, match="x_min_m < x_max_m"):
         Uniform(surface="a").zones(x_min_m=5, x_max_m=5, y_min_m=-1, y_max_m=1)
@@ -361,8 +424,10 @@ def test_friction_validation_names_the_field():
 def test_hot_path_calls_are_cheap():
     # Called 4 times per 0.5 ms physics step: a generous bound that still catches per-call
     # array work (regenerating a profile or building numpy arrays costs far more).
-    road = Road(friction=Patches(base="dry", patches=(Patch(x0_m=14, x1_m=26, surface="ice"),)),
-                height=Iso8608(road_class="C", seed=1))
+    road = Road(
+        friction=Patches(base="dry", patches=(Patch(x0_m=14, x1_m=26, surface="ice"),)),
+        height=Iso8608(road_class="C", seed=1),
+    )
     n = 4000
     t0 = time.perf_counter()
     for i in range(n):
@@ -427,16 +492,26 @@ def test_sinusoid_height_and_slope():
     assert s.slope(x_m=10.0, y_m=0.0)[0] == pytest.approx(0.02 * 2 * math.pi / 4.0)
     assert_slope_is_derivative(s, [(10.3, 0.0), (11.7, 1.0), (55.5, -1.0)])
     c = Sinusoid(amplitude_m=0.01, wavelength_m=2.0, phase_rad=math.pi / 2)
-    assert c.height_m(x_m=0.0, y_m=0.0) == pytest.approx(0.01) and c.height_m(x_m=1.0, y_m=0.0) == pytest.approx(-0.01)
+    assert c.height_m(x_m=0.0, y_m=0.0) == pytest.approx(0.01) and c.height_m(
+        x_m=1.0, y_m=0.0
+    ) == pytest.approx(-0.01)
 
 
 def test_composite_sums_heights_and_slopes():
-    parts = (Sinusoid(amplitude_m=0.01, wavelength_m=3.0), Bump(x_m=2.0, rise_m=0.05, length_m=1.0), Flat())
+    parts = (
+        Sinusoid(amplitude_m=0.01, wavelength_m=3.0),
+        Bump(x_m=2.0, rise_m=0.05, length_m=1.0),
+        Flat(),
+    )
     c = Composite(parts=list(parts))
     assert isinstance(c.parts, tuple)
     for x in (0.3, 1.8, 2.2, 7.0):
-        assert c.height_m(x_m=x, y_m=0.1) == pytest.approx(sum(p.height_m(x_m=x, y_m=0.1) for p in parts))
-        assert c.slope(x_m=x, y_m=0.1)[0] == pytest.approx(sum(p.slope(x_m=x, y_m=0.1)[0] for p in parts))
+        assert c.height_m(x_m=x, y_m=0.1) == pytest.approx(
+            sum(p.height_m(x_m=x, y_m=0.1) for p in parts)
+        )
+        assert c.slope(x_m=x, y_m=0.1)[0] == pytest.approx(
+            sum(p.slope(x_m=x, y_m=0.1)[0] for p in parts)
+        )
     assert_slope_is_derivative(c, [(1.7, 0.0), (2.4, 0.0)])
     assert Composite().height_m(x_m=1.0, y_m=1.0) == 0.0
     with pytest.raises(ParameterError, match=r"Composite.parts\[1\]: must be a height field"):
@@ -453,50 +528,103 @@ WH = "my.toml: road.height"
 
 def test_make_friction_builds_every_type():
     assert make_friction({"type": "uniform", "surface": "ice"}) == Uniform(surface="ice")
-    assert make_friction({"type": "split_mu", "left": "dry_asphalt", "right": "ice"}) == \
-        SplitMu(left="dry_asphalt", right="ice")
-    assert make_friction({"type": "mu_jump", "before": "dry_asphalt", "after": "ice", "x_jump_m": 40}) == \
-        MuJump(before="dry_asphalt", after="ice", x_jump_m=40.0)
-    p = make_friction({"type": "patches", "base": "dry_asphalt",
-                       "patches": [{"x0_m": 14, "x1_m": 26, "surface": "ice"},
-                                   {"x0_m": 30, "x1_m": 35, "y0_m": 0, "y1_m": 2, "surface": "wet"}]})
-    assert p == Patches(base="dry_asphalt", patches=(Patch(x0_m=14, x1_m=26, surface="ice"),
-                                                     Patch(x0_m=30, x1_m=35, y0_m=0, y1_m=2, surface="wet")))
-    assert make_friction({"type": "checkerboard", "a": "a", "b": "b", "cell_x_m": 5, "cell_y_m": 2.0}) == \
-        Checkerboard(a="a", b="b", cell_x_m=5.0, cell_y_m=2.0)
-    assert make_friction({"type": "time_switch", "before": "wet_cobblestone", "after": "li_defined",
-                          "t_switch_s": 4.0}) == TimeSwitch(before="wet_cobblestone", after="li_defined", t_switch_s=4.0)
+    assert make_friction({"type": "split_mu", "left": "dry_asphalt", "right": "ice"}) == SplitMu(
+        left="dry_asphalt", right="ice"
+    )
+    assert make_friction(
+        {"type": "mu_jump", "before": "dry_asphalt", "after": "ice", "x_jump_m": 40}
+    ) == MuJump(before="dry_asphalt", after="ice", x_jump_m=40.0)
+    p = make_friction(
+        {
+            "type": "patches",
+            "base": "dry_asphalt",
+            "patches": [
+                {"x0_m": 14, "x1_m": 26, "surface": "ice"},
+                {"x0_m": 30, "x1_m": 35, "y0_m": 0, "y1_m": 2, "surface": "wet"},
+            ],
+        }
+    )
+    assert p == Patches(
+        base="dry_asphalt",
+        patches=(
+            Patch(x0_m=14, x1_m=26, surface="ice"),
+            Patch(x0_m=30, x1_m=35, y0_m=0, y1_m=2, surface="wet"),
+        ),
+    )
+    assert make_friction(
+        {"type": "checkerboard", "a": "a", "b": "b", "cell_x_m": 5, "cell_y_m": 2.0}
+    ) == Checkerboard(a="a", b="b", cell_x_m=5.0, cell_y_m=2.0)
+    assert make_friction(
+        {
+            "type": "time_switch",
+            "before": "wet_cobblestone",
+            "after": "li_defined",
+            "t_switch_s": 4.0,
+        }
+    ) == TimeSwitch(before="wet_cobblestone", after="li_defined", t_switch_s=4.0)
 
 
-@pytest.mark.parametrize("spec, pattern", [
-    ({"type": "spilt_mu", "left": "a", "right": "b"},
-     r"^my.toml: road.friction.type: unknown type 'spilt_mu'; allowed values: 'checkerboard', 'mu_jump', "
-     r"'patches', 'split_mu', 'time_switch', 'uniform'$"),
-    ({"left": "a", "right": "b"}, r"^my.toml: road.friction.type: missing key 'type'; allowed values: .*'split_mu'"),
-    ({"type": "split_mu", "left": "a", "right": "b", "y_split": 0.1},
-     r"^my.toml: road.friction.y_split: unknown key 'y_split' for type 'split_mu'; "
-     r"allowed keys: 'left', 'right', 'type', 'y_split_m'$"),
-    ({"type": "split_mu", "left": "a"},
-     r"^my.toml: road.friction: missing key 'right' for type 'split_mu'; required: 'left', 'right'; "
-     r"optional: 'type', 'y_split_m'$"),
-    ({"type": "split_mu", "left": 3, "right": "b"},
-     r"^my.toml: road.friction.left: expected a surface name \(string\), got int 3$"),
-    ({"type": "mu_jump", "before": "a", "after": "b", "x_jump_m": "40"},
-     r"^my.toml: road.friction.x_jump_m: expected a finite number, got str '40'$"),
-    ({"type": "mu_jump", "before": "a", "after": "b", "x_jump_m": True},
-     r"^my.toml: road.friction.x_jump_m: expected a finite number, got bool True$"),
-    ({"type": "checkerboard", "a": "a", "b": "b", "cell_x_m": -1.0, "cell_y_m": 1.0},
-     r"^my.toml: road.friction.cell_x_m: must be > 0, got -1.0$"),
-    ({"type": "patches", "base": "d", "patches": [{"x0_m": 1, "x1_m": 2, "surface": "i"},
-                                                  {"x0_m": 5, "x1_m": 4, "surface": "i"}]},
-     r"^my.toml: road.friction.patches\[1\].x1_m: must be > x0_m = 5.0, got 4.0$"),
-    ({"type": "patches", "base": "d", "patches": [{"x0_m": 1, "x_1": 2, "surface": "i"}]},
-     r"^my.toml: road.friction.patches\[0\].x_1: unknown key 'x_1'; allowed keys: 'surface', 'x0_m', 'x1_m', "
-     r"'y0_m', 'y1_m'$"),
-    ({"type": "patches", "base": "d", "patches": {"x0_m": 1}},
-     r"^my.toml: road.friction.patches: expected a list of tables"),
-    (["split_mu"], r"^my.toml: road.friction: expected a table \(mapping\), got list"),
-])
+@pytest.mark.parametrize(
+    "spec, pattern",
+    [
+        (
+            {"type": "spilt_mu", "left": "a", "right": "b"},
+            r"^my.toml: road.friction.type: unknown type 'spilt_mu'; allowed values: 'checkerboard', 'mu_jump', "
+            r"'patches', 'split_mu', 'time_switch', 'uniform'$",
+        ),
+        (
+            {"left": "a", "right": "b"},
+            r"^my.toml: road.friction.type: missing key 'type'; allowed values: .*'split_mu'",
+        ),
+        (
+            {"type": "split_mu", "left": "a", "right": "b", "y_split": 0.1},
+            r"^my.toml: road.friction.y_split: unknown key 'y_split' for type 'split_mu'; "
+            r"allowed keys: 'left', 'right', 'type', 'y_split_m'$",
+        ),
+        (
+            {"type": "split_mu", "left": "a"},
+            r"^my.toml: road.friction: missing key 'right' for type 'split_mu'; required: 'left', 'right'; "
+            r"optional: 'type', 'y_split_m'$",
+        ),
+        (
+            {"type": "split_mu", "left": 3, "right": "b"},
+            r"^my.toml: road.friction.left: expected a surface name \(string\), got int 3$",
+        ),
+        (
+            {"type": "mu_jump", "before": "a", "after": "b", "x_jump_m": "40"},
+            r"^my.toml: road.friction.x_jump_m: expected a finite number, got str '40'$",
+        ),
+        (
+            {"type": "mu_jump", "before": "a", "after": "b", "x_jump_m": True},
+            r"^my.toml: road.friction.x_jump_m: expected a finite number, got bool True$",
+        ),
+        (
+            {"type": "checkerboard", "a": "a", "b": "b", "cell_x_m": -1.0, "cell_y_m": 1.0},
+            r"^my.toml: road.friction.cell_x_m: must be > 0, got -1.0$",
+        ),
+        (
+            {
+                "type": "patches",
+                "base": "d",
+                "patches": [
+                    {"x0_m": 1, "x1_m": 2, "surface": "i"},
+                    {"x0_m": 5, "x1_m": 4, "surface": "i"},
+                ],
+            },
+            r"^my.toml: road.friction.patches\[1\].x1_m: must be > x0_m = 5.0, got 4.0$",
+        ),
+        (
+            {"type": "patches", "base": "d", "patches": [{"x0_m": 1, "x_1": 2, "surface": "i"}]},
+            r"^my.toml: road.friction.patches\[0\].x_1: unknown key 'x_1'; allowed keys: 'surface', 'x0_m', 'x1_m', "
+            r"'y0_m', 'y1_m'$",
+        ),
+        (
+            {"type": "patches", "base": "d", "patches": {"x0_m": 1}},
+            r"^my.toml: road.friction.patches: expected a list of tables",
+        ),
+        (["split_mu"], r"^my.toml: road.friction: expected a table \(mapping\), got list"),
+    ],
+)
 def test_make_friction_errors_name_field_and_allowed_values(spec, pattern):
     with pytest.raises(ParameterError, match=pattern):
         make_friction(spec, where=W)
@@ -509,41 +637,98 @@ def test_make_friction_errors_without_where_and_are_value_errors():
 
 def test_make_height_builds_every_type():
     assert make_height({"type": "flat"}) == Flat()
-    assert make_height({"type": "iso8608", "road_class": "C", "seed": 3}) == Iso8608(road_class="C", seed=3)
-    iso = make_height({"type": "iso8608", "road_class": "B", "seed": 3, "length_m": 200, "start_x_m": 5,
-                       "ramp_m": 2, "track_width_m": 1.6, "dx_m": 0.04, "n_min_cpm": 0.02, "n_max_cpm": 3})
-    assert iso == Iso8608(road_class="B", seed=3, length_m=200.0, start_x_m=5.0, ramp_m=2.0, track_width_m=1.6,
-                          dx_m=0.04, n_min_cpm=0.02, n_max_cpm=3.0)
-    assert make_height({"type": "bump", "x_m": 10, "rise_m": 0.05, "length_m": 0.5, "y_min_m": 0}) == \
-        Bump(x_m=10.0, rise_m=0.05, length_m=0.5, y_min_m=0.0)
-    assert make_height({"type": "pothole", "x_m": 10, "depth_m": 0.05, "length_m": 0.5}) == \
-        Pothole(x_m=10.0, depth_m=0.05, length_m=0.5)
-    assert make_height({"type": "sinusoid", "amplitude_m": 0.01, "wavelength_m": 2}) == \
-        Sinusoid(amplitude_m=0.01, wavelength_m=2.0)
-    c = make_height({"type": "composite", "parts": [{"type": "iso8608", "road_class": "A", "seed": 1},
-                                                    {"type": "pothole", "x_m": 10, "depth_m": 0.05, "length_m": 0.5}]})
-    assert c == Composite(parts=(Iso8608(road_class="A", seed=1), Pothole(x_m=10.0, depth_m=0.05, length_m=0.5)))
+    assert make_height({"type": "iso8608", "road_class": "C", "seed": 3}) == Iso8608(
+        road_class="C", seed=3
+    )
+    iso = make_height(
+        {
+            "type": "iso8608",
+            "road_class": "B",
+            "seed": 3,
+            "length_m": 200,
+            "start_x_m": 5,
+            "ramp_m": 2,
+            "track_width_m": 1.6,
+            "dx_m": 0.04,
+            "n_min_cpm": 0.02,
+            "n_max_cpm": 3,
+        }
+    )
+    assert iso == Iso8608(
+        road_class="B",
+        seed=3,
+        length_m=200.0,
+        start_x_m=5.0,
+        ramp_m=2.0,
+        track_width_m=1.6,
+        dx_m=0.04,
+        n_min_cpm=0.02,
+        n_max_cpm=3.0,
+    )
+    assert make_height(
+        {"type": "bump", "x_m": 10, "rise_m": 0.05, "length_m": 0.5, "y_min_m": 0}
+    ) == Bump(x_m=10.0, rise_m=0.05, length_m=0.5, y_min_m=0.0)
+    assert make_height({"type": "pothole", "x_m": 10, "depth_m": 0.05, "length_m": 0.5}) == Pothole(
+        x_m=10.0, depth_m=0.05, length_m=0.5
+    )
+    assert make_height({"type": "sinusoid", "amplitude_m": 0.01, "wavelength_m": 2}) == Sinusoid(
+        amplitude_m=0.01, wavelength_m=2.0
+    )
+    c = make_height(
+        {
+            "type": "composite",
+            "parts": [
+                {"type": "iso8608", "road_class": "A", "seed": 1},
+                {"type": "pothole", "x_m": 10, "depth_m": 0.05, "length_m": 0.5},
+            ],
+        }
+    )
+    assert c == Composite(
+        parts=(Iso8608(road_class="A", seed=1), Pothole(x_m=10.0, depth_m=0.05, length_m=0.5))
+    )
 
 
-@pytest.mark.parametrize("spec, pattern", [
-    ({"type": "iso8608", "road_class": "Z", "seed": 3},
-     r"^my.toml: road.height.road_class: must be one of 'A', 'B', 'C', 'D', 'E', 'F', 'G', 'H', got 'Z'$"),
-    ({"type": "iso8608", "road_class": "C"},
-     r"^my.toml: road.height: missing key 'seed' for type 'iso8608'; required: 'road_class', 'seed'; optional: "),
-    ({"type": "iso8608", "road_class": "C", "seed": 1.5},
-     r"^my.toml: road.height.seed: expected an integer, got float 1.5$"),
-    ({"type": "iso8608", "road_class": "C", "seed": 1, "class": "C"},
-     r"^my.toml: road.height.class: unknown key 'class' for type 'iso8608'; allowed keys: .*'road_class'"),
-    ({"type": "bump", "x_m": 1, "height_m": 0.1, "length_m": 1},
-     r"^my.toml: road.height.height_m: unknown key 'height_m' for type 'bump'; allowed keys: 'length_m', 'rise_m'"),
-    ({"type": "speed_bump"},
-     r"^my.toml: road.height.type: unknown type 'speed_bump'; allowed values: 'bump', 'composite', 'flat', "
-     r"'iso8608', 'pothole', 'sinusoid'$"),
-    ({"type": "composite", "parts": [{"type": "flat"}, {"type": "bump", "x_m": 1, "rise_m": 0, "length_m": 1}]},
-     r"^my.toml: road.height.parts\[1\].rise_m: must be > 0, got 0.0$"),
-    ({"type": "sinusoid", "amplitude_m": 0.01, "wavelength_m": math.inf},
-     r"^my.toml: road.height.wavelength_m: expected a finite number, got float inf$"),
-])
+@pytest.mark.parametrize(
+    "spec, pattern",
+    [
+        (
+            {"type": "iso8608", "road_class": "Z", "seed": 3},
+            r"^my.toml: road.height.road_class: must be one of 'A', 'B', 'C', 'D', 'E', 'F', 'G', 'H', got 'Z'$",
+        ),
+        (
+            {"type": "iso8608", "road_class": "C"},
+            r"^my.toml: road.height: missing key 'seed' for type 'iso8608'; required: 'road_class', 'seed'; optional: ",
+        ),
+        (
+            {"type": "iso8608", "road_class": "C", "seed": 1.5},
+            r"^my.toml: road.height.seed: expected an integer, got float 1.5$",
+        ),
+        (
+            {"type": "iso8608", "road_class": "C", "seed": 1, "class": "C"},
+            r"^my.toml: road.height.class: unknown key 'class' for type 'iso8608'; allowed keys: .*'road_class'",
+        ),
+        (
+            {"type": "bump", "x_m": 1, "height_m": 0.1, "length_m": 1},
+            r"^my.toml: road.height.height_m: unknown key 'height_m' for type 'bump'; allowed keys: 'length_m', 'rise_m'",
+        ),
+        (
+            {"type": "speed_bump"},
+            r"^my.toml: road.height.type: unknown type 'speed_bump'; allowed values: 'bump', 'composite', 'flat', "
+            r"'iso8608', 'pothole', 'sinusoid'$",
+        ),
+        (
+            {
+                "type": "composite",
+                "parts": [{"type": "flat"}, {"type": "bump", "x_m": 1, "rise_m": 0, "length_m": 1}],
+            },
+            r"^my.toml: road.height.parts\[1\].rise_m: must be > 0, got 0.0$",
+        ),
+        (
+            {"type": "sinusoid", "amplitude_m": 0.01, "wavelength_m": math.inf},
+            r"^my.toml: road.height.wavelength_m: expected a finite number, got float inf$",
+        ),
+    ],
+)
 def test_make_height_errors_name_field_and_allowed_values(spec, pattern):
     with pytest.raises(ParameterError, match=pattern):
         make_height(spec, where=WH)
@@ -552,16 +737,28 @@ def test_make_height_errors_name_field_and_allowed_values(spec, pattern):
 def test_make_road():
     r = make_road({"friction": {"type": "split_mu", "left": "dry_asphalt", "right": "ice"}})
     assert r == Road(friction=SplitMu(left="dry_asphalt", right="ice"), height=Flat())
-    r = make_road({"friction": {"type": "uniform", "surface": "dry_asphalt"},
-                   "height": {"type": "iso8608", "road_class": "C", "seed": 3}}, where="x.toml: road")
+    r = make_road(
+        {
+            "friction": {"type": "uniform", "surface": "dry_asphalt"},
+            "height": {"type": "iso8608", "road_class": "C", "seed": 3},
+        },
+        where="x.toml: road",
+    )
     assert r.height == Iso8608(road_class="C", seed=3)
-    with pytest.raises(ParameterError, match=r"^x.toml: road.hieght: unknown key 'hieght'; allowed keys: "
-                                             r"'friction', 'height'$"):
-        make_road({"friction": {"type": "uniform", "surface": "a"}, "hieght": {}}, where="x.toml: road")
+    with pytest.raises(
+        ParameterError,
+        match=r"^x.toml: road.hieght: unknown key 'hieght'; allowed keys: "
+        r"'friction', 'height'$",
+    ):
+        make_road(
+            {"friction": {"type": "uniform", "surface": "a"}, "hieght": {}}, where="x.toml: road"
+        )
     with pytest.raises(ParameterError, match=r"^x.toml: road: missing key 'friction'"):
         make_road({}, where="x.toml: road")
     with pytest.raises(ParameterError, match=r"^x.toml: road.height.type: missing key 'type'"):
-        make_road({"friction": {"type": "uniform", "surface": "a"}, "height": {}}, where="x.toml: road")
+        make_road(
+            {"friction": {"type": "uniform", "surface": "a"}, "height": {}}, where="x.toml: road"
+        )
     with pytest.raises(ParameterError, match=r"Road.friction: must be a friction field"):
         Road(friction="ice")
 

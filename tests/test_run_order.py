@@ -21,6 +21,7 @@ def test_result_does_not_depend_on_the_previous_run():
     sim_mod._settle_cache.clear()
     _run("stop_100_dry_asphalt_abs")  # settles the same car on another surface first
     after = _run("stop_100_snow_abs")
+
     def comparable(metrics):
         return repr({k: v for k, v in metrics.items() if k != "wall_time_s"})  # repr: nan == nan
 

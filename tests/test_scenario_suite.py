@@ -11,8 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from abs_mj import scenarios
-from abs_mj import tyre
+from abs_mj import scenarios, tyre
 from abs_mj.errors import ScenarioError
 from abs_mj.scenario import Scenario
 from abs_mj.sim import Simulation, build_parts, run
@@ -53,7 +52,11 @@ def _differences(x, y, path=""):
     if path in NOT_DETERMINISTIC:
         return []
     if isinstance(x, dict) and isinstance(y, dict):
-        return [d for k in sorted(set(x) | set(y), key=str) for d in _differences(x.get(k), y.get(k), f"{path}.{k}")]
+        return [
+            d
+            for k in sorted(set(x) | set(y), key=str)
+            for d in _differences(x.get(k), y.get(k), f"{path}.{k}")
+        ]
     if isinstance(x, (list, tuple)) and isinstance(y, (list, tuple)) and len(x) == len(y):
         return [d for i, (u, v) in enumerate(zip(x, y)) for d in _differences(u, v, f"{path}[{i}]")]
     if isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y):
@@ -77,8 +80,9 @@ def test_full_run_is_finite_and_sane(name):
     v0 = m["initial_speed_mps"]
     # no stop can beat every tyre at its friction peak on the best surface, plus rolling resistance
     # and drag at their largest (at v0)
-    decel_max = (mu_best + parts.tyre.rolling_resistance) * 9.81 \
-        + parts.aero.c_aero_kg_per_m * v0**2 / r.total_mass_kg
+    decel_max = (
+        mu_best + parts.tyre.rolling_resistance
+    ) * 9.81 + parts.aero.c_aero_kg_per_m * v0**2 / r.total_mass_kg
     assert m["stopping_distance_m"] > v0**2 / (2 * decel_max)
     assert 0.0 < m["mfdd_mps2"] < decel_max
     assert np.max(r.signals["mu_used"]) < 1.02 * mu_best
@@ -107,18 +111,27 @@ def test_user_file_loads_and_runs(tmp_path):
     assert run(sc).error is None
 
 
-@pytest.mark.parametrize("extra, field, allowed", [
-    ("[vehicle]\ninitial_speed = 80\n", "vehicle.initial_speed", "allowed"),
-    ("[sim]\nmax_time_s = 'long'\n", "sim.max_time_s", "number"),
-    ("[sim]\nphysics_dt_s = 0.1\n", "sim.physics_dt_s", "[1e-05, 0.002]"),
-    ("[vehicle]\nmodel = 'bus'\n", "vehicle.model", "quarter_mauer"),
-    ("[controller]\nname = 'magic'\n", "controller.name", "fixed_pressure"),
-    ("[controller]\nname = 'fixed_pressure'\nparams = {pressure_bar = 900}\n", "pressure_bar", "[0, 250]"),
-    ("[tyre]\nrelaxation_long_m = -1\n", "tyre", "> 0"),
-    ("[brakes]\ndead_time_s = 5\n", "brakes.dead_time_s", ""),
-    ("colour = 'red'\n", "colour", "allowed"),
-])
-def test_bad_fields_are_rejected_with_file_field_and_allowed_values(tmp_path, extra, field, allowed):
+@pytest.mark.parametrize(
+    "extra, field, allowed",
+    [
+        ("[vehicle]\ninitial_speed = 80\n", "vehicle.initial_speed", "allowed"),
+        ("[sim]\nmax_time_s = 'long'\n", "sim.max_time_s", "number"),
+        ("[sim]\nphysics_dt_s = 0.1\n", "sim.physics_dt_s", "[1e-05, 0.002]"),
+        ("[vehicle]\nmodel = 'bus'\n", "vehicle.model", "quarter_mauer"),
+        ("[controller]\nname = 'magic'\n", "controller.name", "fixed_pressure"),
+        (
+            "[controller]\nname = 'fixed_pressure'\nparams = {pressure_bar = 900}\n",
+            "pressure_bar",
+            "[0, 250]",
+        ),
+        ("[tyre]\nrelaxation_long_m = -1\n", "tyre", "> 0"),
+        ("[brakes]\ndead_time_s = 5\n", "brakes.dead_time_s", ""),
+        ("colour = 'red'\n", "colour", "allowed"),
+    ],
+)
+def test_bad_fields_are_rejected_with_file_field_and_allowed_values(
+    tmp_path, extra, field, allowed
+):
     text = GOOD.replace("[vehicle]\ninitial_speed_kmh = 80\n", "") + extra
     path = _write(tmp_path, text)
     with pytest.raises(ScenarioError) as exc:
@@ -150,24 +163,40 @@ def test_scenario_round_trips_through_a_mapping():
 
 
 def test_cli_run_json_and_list():
-    out = subprocess.run([sys.executable, "-m", "abs_mj", "run", "stop_100_dry_asphalt_no_abs", "--json"],
-                         capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "abs_mj", "run", "stop_100_dry_asphalt_no_abs", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     import json
+
     summary = json.loads(out)
-    for key in ("stopping_distance_m", "stopping_time_s", "mfdd_mps2", "max_abs_yaw_rate_dps",
-                "max_lateral_offset_m", "max_heading_deviation_deg", "lock_time_above_15kmh_s",
-                "sim_time_s", "wall_time_s"):
+    for key in (
+        "stopping_distance_m",
+        "stopping_time_s",
+        "mfdd_mps2",
+        "max_abs_yaw_rate_dps",
+        "max_lateral_offset_m",
+        "max_heading_deviation_deg",
+        "lock_time_above_15kmh_s",
+        "sim_time_s",
+        "wall_time_s",
+    ):
         assert key in summary, key
     assert set(summary["lock_time_above_15kmh_s"]) == {"fl", "fr", "rl", "rr"}
     assert 45 < summary["stopping_distance_m"] < 65
-    listing = subprocess.run([sys.executable, "-m", "abs_mj", "list"], capture_output=True, text=True,
-                             check=True).stdout
+    listing = subprocess.run(
+        [sys.executable, "-m", "abs_mj", "list"], capture_output=True, text=True, check=True
+    ).stdout
     assert "split_mu_100" in listing and "fixed_pressure" in listing
 
 
 def test_cli_bad_scenario_is_a_clear_error(tmp_path):
     path = _write(tmp_path, GOOD + "[sim]\nseed = -3\n")
-    p = subprocess.run([sys.executable, "-m", "abs_mj", "run", str(path)], capture_output=True, text=True)
+    p = subprocess.run(
+        [sys.executable, "-m", "abs_mj", "run", str(path)], capture_output=True, text=True
+    )
     assert p.returncode == 2
     assert "sim.seed" in p.stderr and str(path) in p.stderr
 
@@ -175,18 +204,25 @@ def test_cli_bad_scenario_is_a_clear_error(tmp_path):
 def test_docs_list_every_scenario_field():
     """docs/scenarios.md documents every field a scenario file accepts (keeps the docs true)."""
     import dataclasses
+
     from abs_mj.scenario import SCHEMA
     from abs_mj.tyre_force import AeroParams, TyreParams
+
     text = (Path(__file__).resolve().parent.parent / "docs" / "scenarios.md").read_text()
     missing = [f"{sec}.{k}" for sec, specs in SCHEMA.items() for k in specs if f"`{k}`" not in text]
-    missing += [f"tyre.{f.name}" for f in dataclasses.fields(TyreParams) if f"`{f.name}`" not in text]
-    missing += [f"aero.{f.name}" for f in dataclasses.fields(AeroParams) if f"`{f.name}`" not in text]
+    missing += [
+        f"tyre.{f.name}" for f in dataclasses.fields(TyreParams) if f"`{f.name}`" not in text
+    ]
+    missing += [
+        f"aero.{f.name}" for f in dataclasses.fields(AeroParams) if f"`{f.name}`" not in text
+    ]
     assert not missing, f"docs/scenarios.md lacks {missing}"
 
 
 def test_a_rollover_stops_the_run_with_a_clear_error():
     """A car that rolls over is outside the tyre model: the run ends with an error, keeps what it
     recorded, and does not carry on from a MuJoCo auto-reset."""
+
     class CurbTrip:
         """At t = 1 s the car is tripped: a roll-rate impulse of 15 rad/s (a curb strike at speed; 8 rad/s rolls it only 28 deg),
         far past what the 1.55 m track and 0.55 m centre of gravity can recover from."""

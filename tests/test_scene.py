@@ -14,8 +14,19 @@ import pytest
 from abs_mj import scene
 from abs_mj.errors import ModelError, ParameterError
 from abs_mj.plant import model_path
-from abs_mj.road import (Bump, Checkerboard, Composite, Iso8608, MuJump, Patch, Patches, Pothole, Road,
-                         Sinusoid, SplitMu)
+from abs_mj.road import (
+    Bump,
+    Checkerboard,
+    Composite,
+    Iso8608,
+    MuJump,
+    Patch,
+    Patches,
+    Pothole,
+    Road,
+    Sinusoid,
+    SplitMu,
+)
 
 CAR = model_path("car")
 AREA = dict(x_min_m=-20.0, x_max_m=200.0, y_min_m=-6.0, y_max_m=6.0)  # build_model's defaults
@@ -26,12 +37,25 @@ ROADS = {
     "mu_jump": (Road(friction=MuJump(before="dry_asphalt", after="snow", x_jump_m=30.0)), 2),
     # an ice band across the road and a cobblestone patch on the left half: right of the centre line
     # wet | ice | wet (3), left of it wet | ice | wet | cobble | wet (5)
-    "patches": (Road(friction=Patches(base="wet_asphalt", patches=(
-        Patch(x0_m=14.0, x1_m=26.0, surface="ice"),
-        Patch(x0_m=40.0, x1_m=50.0, y0_m=0.0, surface="dry_cobblestone")))), 8),
+    "patches": (
+        Road(
+            friction=Patches(
+                base="wet_asphalt",
+                patches=(
+                    Patch(x0_m=14.0, x1_m=26.0, surface="ice"),
+                    Patch(x0_m=40.0, x1_m=50.0, y0_m=0.0, surface="dry_cobblestone"),
+                ),
+            )
+        ),
+        8,
+    ),
     # 5 m x 2 m cells over 220 m x 12 m: 44 x 6 cells
-    "checkerboard": (Road(friction=Checkerboard(a="dry_concrete", b="wet_cobblestone", cell_x_m=5.0,
-                                                cell_y_m=2.0)), 44 * 6),
+    "checkerboard": (
+        Road(
+            friction=Checkerboard(a="dry_concrete", b="wet_cobblestone", cell_x_m=5.0, cell_y_m=2.0)
+        ),
+        44 * 6,
+    ),
 }
 
 
@@ -48,7 +72,12 @@ def write_png(path: str | Path, image: np.ndarray) -> None:
     raw = b"".join(b"\x00" + img[r].tobytes() for r in range(h))  # filter type 0 on every row
 
     def chunk(tag: bytes, body: bytes) -> bytes:
-        return struct.pack(">I", len(body)) + tag + body + struct.pack(">I", zlib.crc32(tag + body) & 0xFFFFFFFF)
+        return (
+            struct.pack(">I", len(body))
+            + tag
+            + body
+            + struct.pack(">I", zlib.crc32(tag + body) & 0xFFFFFFFF)
+        )
 
     with open(path, "wb") as f:
         f.write(b"\x89PNG\r\n\x1a\n")
@@ -69,7 +98,9 @@ def road_geoms(m: mujoco.MjModel) -> dict[str, int]:
 def zone_ids(m: mujoco.MjModel) -> list[int]:
     geoms = road_geoms(m)
     n = sum(1 for k in geoms if k.startswith("road_zone_"))
-    assert sorted(k for k in geoms if k.startswith("road_zone_")) == sorted(f"road_zone_{k}" for k in range(n))
+    assert sorted(k for k in geoms if k.startswith("road_zone_")) == sorted(
+        f"road_zone_{k}" for k in range(n)
+    )
     return [geoms[f"road_zone_{k}"] for k in range(n)]
 
 
@@ -79,7 +110,7 @@ def hfield_heights(m: mujoco.MjModel) -> tuple[np.ndarray, int, int]:
     g = mujoco.mj_name2id(m, OBJ_GEOM, "road_hfield")
     nrow, ncol = int(m.hfield_nrow[h]), int(m.hfield_ncol[h])
     adr = int(m.hfield_adr[h])
-    data = m.hfield_data[adr:adr + nrow * ncol].reshape(nrow, ncol).astype(float)
+    data = m.hfield_data[adr : adr + nrow * ncol].reshape(nrow, ncol).astype(float)
     return m.geom_pos[g, 2] + data * m.hfield_size[h, 2], nrow, ncol
 
 
@@ -104,12 +135,12 @@ def test_palette_reads_as_the_surface():
     cobble = np.array(scene.surface_rgba("dry_cobblestone")[:3])
     snow = np.array(scene.surface_rgba("snow")[:3])
     ice = np.array(scene.surface_rgba("ice")[:3])
-    assert dry.max() - dry.min() < 0.05 and dry.mean() < 0.4                 # dark grey
-    assert wet.mean() < dry.mean() and wet[2] > wet[0] + 0.05                 # darker, bluish
+    assert dry.max() - dry.min() < 0.05 and dry.mean() < 0.4  # dark grey
+    assert wet.mean() < dry.mean() and wet[2] > wet[0] + 0.05  # darker, bluish
     assert concrete.max() - concrete.min() < 0.06 and concrete.mean() > 0.6  # light grey
-    assert cobble[0] > cobble[1] > cobble[2]                                  # brown
-    assert snow.min() > 0.9                                                   # white
-    assert ice[2] > 0.9 and ice[2] > ice[0] + 0.2                             # pale blue
+    assert cobble[0] > cobble[1] > cobble[2]  # brown
+    assert snow.min() > 0.9  # white
+    assert ice[2] > 0.9 and ice[2] > ice[0] + 0.2  # pale blue
     assert scene.surface_rgba("ice", 0.5)[3] == 0.5
 
 
@@ -119,6 +150,7 @@ def test_unknown_names_get_a_deterministic_colour():
     assert a != scene.surface_rgba("other_test_surface")
     # CRC-32 based, so the same in every process (not Python's salted hash)
     import colorsys
+
     hue = (zlib.crc32(b"gravel_test_surface") % 360) / 360.0
     assert np.allclose(a[:3], colorsys.hsv_to_rgb(hue, 0.55, 0.80))
     # keyword fallbacks
@@ -150,10 +182,14 @@ def test_zone_geoms_count_colour_and_place(kind):
         np.testing.assert_allclose(m.geom_rgba[gid], scene.surface_rgba(name), atol=1e-6)
         sx, sy, sz = m.geom_size[gid]
         px, py, pz = m.geom_pos[gid]
-        np.testing.assert_allclose([px - sx, px + sx, py - sy, py + sy], [x0, x1, y0, y1], atol=1e-9)
+        np.testing.assert_allclose(
+            [px - sx, px + sx, py - sy, py + sy], [x0, x1, y0, y1], atol=1e-9
+        )
         assert 0.0 < sz <= 0.02 and abs(pz + sz) < 1e-12  # thin, top face at z = 0
         area += 4 * sx * sy
-    assert area == pytest.approx((AREA["x_max_m"] - AREA["x_min_m"]) * (AREA["y_max_m"] - AREA["y_min_m"]))
+    assert area == pytest.approx(
+        (AREA["x_max_m"] - AREA["x_min_m"]) * (AREA["y_max_m"] - AREA["y_min_m"])
+    )
 
 
 def test_split_mu_colours_by_side():
@@ -175,7 +211,9 @@ def test_surface_names_override_colours_and_are_checked():
 
 def test_area_is_a_parameter():
     road = ROADS["checkerboard"][0]
-    m = scene.build_model(model_file=CAR, road=road, x_min_m=0.0, x_max_m=20.0, y_min_m=-2.0, y_max_m=2.0)
+    m = scene.build_model(
+        model_file=CAR, road=road, x_min_m=0.0, x_max_m=20.0, y_min_m=-2.0, y_max_m=2.0
+    )
     assert len(zone_ids(m)) == 4 * 2
 
 
@@ -197,11 +235,19 @@ def test_bad_arguments():
 # height field
 # --------------------------------------------------------------------------------------------------
 
-ISO_D = Road(friction=SplitMu(left="dry_asphalt", right="ice"), height=Iso8608(road_class="D", seed=3))
-POTHOLE = Road(friction=MuJump(before="dry_asphalt", after="wet_asphalt", x_jump_m=50.0),
-               height=Composite(parts=(Iso8608(road_class="B", seed=1),
-                                       Pothole(x_m=30.0, depth_m=0.08, length_m=1.0, y_min_m=0.2, y_max_m=1.4),
-                                       Bump(x_m=60.0, rise_m=0.06, length_m=2.0))))
+ISO_D = Road(
+    friction=SplitMu(left="dry_asphalt", right="ice"), height=Iso8608(road_class="D", seed=3)
+)
+POTHOLE = Road(
+    friction=MuJump(before="dry_asphalt", after="wet_asphalt", x_jump_m=50.0),
+    height=Composite(
+        parts=(
+            Iso8608(road_class="B", seed=1),
+            Pothole(x_m=30.0, depth_m=0.08, length_m=1.0, y_min_m=0.2, y_max_m=1.4),
+            Bump(x_m=60.0, rise_m=0.06, length_m=2.0),
+        )
+    ),
+)
 
 
 def test_hfield_reproduces_the_road_grid():
@@ -209,7 +255,11 @@ def test_hfield_reproduces_the_road_grid():
     assert m.nhfield == 1
     g = road_geoms(m)["road_hfield"]
     assert m.geom_type[g] == mujoco.mjtGeom.mjGEOM_HFIELD and m.geom_bodyid[g] == 0
-    assert m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0 and m.geom_group[g] == scene.ROAD_GROUP
+    assert (
+        m.geom_contype[g] == 0
+        and m.geom_conaffinity[g] == 0
+        and m.geom_group[g] == scene.ROAD_GROUP
+    )
     z, nrow, ncol = hfield_heights(m)
     # spacing: 0.1-0.2 m along x and y over the default area; total capped
     dx = (AREA["x_max_m"] - AREA["x_min_m"]) / (ncol - 1)
@@ -223,7 +273,7 @@ def test_hfield_reproduces_the_road_grid():
     expected = ISO_D.height.grid(**AREA, nx=ncol, ny=nrow)
     span = expected.max() - expected.min()
     assert span > 0.05  # a class D road really is rough over 200 m
-    quantum = span * 2.0 ** -23 + 1e-12  # float32 elevation data
+    quantum = span * 2.0**-23 + 1e-12  # float32 elevation data
     assert np.abs(z - expected).max() <= 4 * quantum
 
 
@@ -231,7 +281,9 @@ def _ray_down(m, d, x, y):
     groups = np.zeros(mujoco.mjNGROUP, dtype=np.uint8)
     groups[scene.ROAD_GROUP] = 1
     hit = np.array([-1], dtype=np.int32)
-    dist = mujoco.mj_ray(m, d, np.array([x, y, 10.0]), np.array([0.0, 0.0, -1.0]), groups, 1, -1, hit)
+    dist = mujoco.mj_ray(
+        m, d, np.array([x, y, 10.0]), np.array([0.0, 0.0, -1.0]), groups, 1, -1, hit
+    )
     return 10.0 - dist, int(hit[0])
 
 
@@ -284,7 +336,7 @@ def test_zones_with_hfield_are_overlays_and_the_texture_carries_the_colours():
     g = road_geoms(m)["road_hfield"]
     assert t >= 0 and m.geom_matid[g] == mat
     w, h = int(m.tex_width[t]), int(m.tex_height[t])
-    img = m.tex_data[m.tex_adr[t]:m.tex_adr[t] + w * h * 3].reshape(h, w, 3)
+    img = m.tex_data[m.tex_adr[t] : m.tex_adr[t] + w * h * 3].reshape(h, w, 3)
 
     def texel(x, y):  # column 0 at x_min; row 0 at y_max (image order, as MuJoCo maps it)
         c = int((x - AREA["x_min_m"]) / (AREA["x_max_m"] - AREA["x_min_m"]) * w)
@@ -296,14 +348,20 @@ def test_zones_with_hfield_are_overlays_and_the_texture_carries_the_colours():
         want = np.round(np.array(scene.surface_rgba(name)[:3]) * 255)
         np.testing.assert_array_equal(texel(-10.0, y), want)
     # on the rough part the hillshade varies the brightness of the same surface
-    row = img[int(0.25 * h), int(0.3 * w):int(0.9 * w)].astype(float)
+    row = img[int(0.25 * h), int(0.3 * w) : int(0.9 * w)].astype(float)
     assert row.std() > 3.0
 
 
 def test_hfield_cap_on_a_long_road():
-    m = scene.build_model(model_file=CAR, road=Road(friction=ROADS["split_mu"][0].friction,
-                                                    height=Sinusoid(amplitude_m=0.02, wavelength_m=3.0)),
-                          x_min_m=0.0, x_max_m=3000.0)
+    m = scene.build_model(
+        model_file=CAR,
+        road=Road(
+            friction=ROADS["split_mu"][0].friction,
+            height=Sinusoid(amplitude_m=0.02, wavelength_m=3.0),
+        ),
+        x_min_m=0.0,
+        x_max_m=3000.0,
+    )
     _, nrow, ncol = hfield_heights(m)
     assert nrow * ncol <= scene.HFIELD_MAX_SAMPLES
     t = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TEXTURE, "road_hfield_tex")
@@ -312,7 +370,9 @@ def test_hfield_cap_on_a_long_road():
 
 def test_level_hfield_compiles():
     # not Flat, but level over the drawn area: the bump is outside it
-    road = Road(friction=ROADS["split_mu"][0].friction, height=Bump(x_m=500.0, rise_m=0.1, length_m=1.0))
+    road = Road(
+        friction=ROADS["split_mu"][0].friction, height=Bump(x_m=500.0, rise_m=0.1, length_m=1.0)
+    )
     m = scene.build_model(model_file=CAR, road=road)
     z, _, _ = hfield_heights(m)
     assert np.abs(z).max() < 1e-9
@@ -327,7 +387,10 @@ def _trajectory(m: mujoco.MjModel, n_steps: int) -> np.ndarray:
     """qpos after every step from a lively start: speed, spin, brake friction, steering, a body push."""
     d = mujoco.MjData(m)
     d.qvel[0] = 20.0
-    spin = [m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"spin_{k}")] for k in ("fl", "fr", "rl", "rr")]
+    spin = [
+        m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"spin_{k}")]
+        for k in ("fl", "fr", "rl", "rr")
+    ]
     for i, dof in enumerate(spin):
         d.qvel[dof] = 20.0 / 0.316
         m.dof_frictionloss[dof] = 400.0 * (i + 1)
@@ -335,19 +398,34 @@ def _trajectory(m: mujoco.MjModel, n_steps: int) -> np.ndarray:
     out = np.empty((n_steps, m.nq))
     for k in range(n_steps):
         d.ctrl[:] = 0.2 * math.sin(0.01 * k)
-        d.xfrc_applied[chassis] = [0.0, 800.0 * math.cos(0.02 * k), 15000.0 * math.sin(0.05 * k), 300.0, 0.0, 0.0]
+        d.xfrc_applied[chassis] = [
+            0.0,
+            800.0 * math.cos(0.02 * k),
+            15000.0 * math.sin(0.05 * k),
+            300.0,
+            0.0,
+            0.0,
+        ]
         mujoco.mj_step(m, d)
         out[k] = d.qpos
     assert d.nefc > 0  # the constraint solver was exercised (limits, dry friction)
     return out
 
 
-@pytest.mark.parametrize("road", [ROADS["checkerboard"][0], POTHOLE], ids=["checkerboard", "pothole_bump"])
+@pytest.mark.parametrize(
+    "road", [ROADS["checkerboard"][0], POTHOLE], ids=["checkerboard", "pothole_bump"]
+)
 def test_physics_is_bit_identical(road, no_callback):
     plain = mujoco.MjModel.from_xml_path(str(CAR))
     m = scene.build_model(model_file=CAR, road=road)
     assert m.ngeom > plain.ngeom
-    assert (m.nbody, m.njnt, m.nq, m.nv, m.nu) == (plain.nbody, plain.njnt, plain.nq, plain.nv, plain.nu)
+    assert (m.nbody, m.njnt, m.nq, m.nv, m.nu) == (
+        plain.nbody,
+        plain.njnt,
+        plain.nq,
+        plain.nv,
+        plain.nu,
+    )
     np.testing.assert_array_equal(m.body_mass, plain.body_mass)
     np.testing.assert_array_equal(m.body_inertia, plain.body_inertia)
     np.testing.assert_array_equal(m.body_ipos, plain.body_ipos)
@@ -402,8 +480,13 @@ def test_render_split_mu():
 
 
 def test_render_iso8608_class_d():
-    img = _frame(Road(friction=MuJump(before="dry_asphalt", after="wet_asphalt", x_jump_m=40.0),
-                      height=Iso8608(road_class="D", seed=3)), x_m=10.0)
+    img = _frame(
+        Road(
+            friction=MuJump(before="dry_asphalt", after="wet_asphalt", x_jump_m=40.0),
+            height=Iso8608(road_class="D", seed=3),
+        ),
+        x_m=10.0,
+    )
     assert img.shape == (360, 640, 3)
     assert len(np.unique(img.reshape(-1, 3), axis=0)) > 10
     write_png("/tmp/scene_iso8608_D.png", img)
@@ -412,10 +495,15 @@ def test_render_iso8608_class_d():
 def test_render_top_view_puts_left_surface_on_the_left():
     """The top camera looks down with +y (left) up in the image: snow on the left must be the bright
     upper half, on the box zones and on the textured height field alike."""
-    for road in (Road(friction=SplitMu(left="snow", right="wet_asphalt")),
-                 Road(friction=SplitMu(left="snow", right="wet_asphalt"), height=Iso8608(road_class="C", seed=2))):
+    for road in (
+        Road(friction=SplitMu(left="snow", right="wet_asphalt")),
+        Road(
+            friction=SplitMu(left="snow", right="wet_asphalt"),
+            height=Iso8608(road_class="C", seed=2),
+        ),
+    ):
         img = _frame(road, camera="top").astype(float)
         h, w, _ = img.shape
-        upper = img[int(0.30 * h):int(0.40 * h), :int(0.3 * w)].mean()
-        lower = img[int(0.60 * h):int(0.70 * h), :int(0.3 * w)].mean()
+        upper = img[int(0.30 * h) : int(0.40 * h), : int(0.3 * w)].mean()
+        lower = img[int(0.60 * h) : int(0.70 * h), : int(0.3 * w)].mean()
         assert upper > lower + 60.0, (upper, lower)

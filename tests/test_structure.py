@@ -56,8 +56,15 @@ def test_every_module_has_a_layer():
 def test_controllers_import_no_mujoco_can_or_run_loop(folder):
     for path in sorted((ROOT / folder).rglob("*.py")):
         assert not _external_imports(path) & {"mujoco", "can", "cantools", "mcap"}, path
-    allowed = {"abs_mj", "abs_mj.errors", "abs_mj.validation", "abs_mj.interfaces", "abs_mj.signals",
-               "abs_mj.tyre", "abs_mj.tyre_force"}
+    allowed = {
+        "abs_mj",
+        "abs_mj.errors",
+        "abs_mj.validation",
+        "abs_mj.interfaces",
+        "abs_mj.signals",
+        "abs_mj.tyre",
+        "abs_mj.tyre_force",
+    }
     for module, deps in G.items():
         if module.startswith("abs_mj.controllers"):
             bad = {d for d in deps if not d.startswith("abs_mj.controllers") and d not in allowed}
@@ -72,8 +79,9 @@ def test_no_code_imports_the_folders_by_their_repository_names():
 
 
 def test_module_graph_command_prints_and_checks():
-    out = subprocess.run([sys.executable, "-m", "abs_mj.graph", "--check"], capture_output=True,
-                         text=True, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-m", "abs_mj.graph", "--check"], capture_output=True, text=True, cwd=ROOT
+    )
     assert out.returncode == 0, out.stdout + out.stderr
     assert "0 cycle(s), 0 import(s) up the layers" in out.stdout
     assert "abs_mj.sim:" in out.stdout
@@ -82,19 +90,29 @@ def test_module_graph_command_prints_and_checks():
 def test_a_built_wheel_has_one_top_level_package(tmp_path):
     """pip builds the wheel as a user's install would (compiling the native library), from a copy
     of the tracked files, so that the build leaves nothing in the checkout."""
-    files = subprocess.run(["git", "ls-files"], capture_output=True, text=True, cwd=ROOT, check=True)
+    files = subprocess.run(
+        ["git", "ls-files"], capture_output=True, text=True, cwd=ROOT, check=True
+    )
     src = tmp_path / "src"
     for name in files.stdout.splitlines():
         if (ROOT / name).is_file():
             (src / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(ROOT / name, src / name)
-    out = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path),
-                          str(src)], capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(src)],
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     (wheel,) = tmp_path.glob("abs_mj-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     top = {n.split("/")[0] for n in names if not n.split("/")[0].endswith((".dist-info", ".data"))}
     assert top == {"abs_mj"}, top
-    for must in ("abs_mj/controllers/base.py", "abs_mj/can_bridge/abs_mj.dbc", "abs_mj/models/car.xml",
-                 "abs_mj/scenarios/files/split_mu_100_abs.toml", "abs_mj/native/abs_native.c"):
+    for must in (
+        "abs_mj/controllers/base.py",
+        "abs_mj/can_bridge/abs_mj.dbc",
+        "abs_mj/models/car.xml",
+        "abs_mj/scenarios/files/split_mu_100_abs.toml",
+        "abs_mj/native/abs_native.c",
+    ):
         assert must in names, must

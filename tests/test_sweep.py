@@ -9,8 +9,11 @@ import pytest
 from abs_mj import sweep
 from abs_mj.errors import ScenarioError
 
-RUNS = sweep.grid(scenarios=["quarter_li_defined_road"], controllers=["none", "fixed_pressure"],
-                  params={"vehicle.initial_speed_kmh": [40.0, 60.0]})
+RUNS = sweep.grid(
+    scenarios=["quarter_li_defined_road"],
+    controllers=["none", "fixed_pressure"],
+    params={"vehicle.initial_speed_kmh": [40.0, 60.0]},
+)
 
 
 def _strip(rows):
@@ -19,8 +22,12 @@ def _strip(rows):
 
 def test_grid_is_the_cartesian_product():
     assert len(RUNS) == 4
-    assert {(r.controller, r.overrides["vehicle.initial_speed_kmh"]) for r in RUNS} == \
-        {("none", 40.0), ("none", 60.0), ("fixed_pressure", 40.0), ("fixed_pressure", 60.0)}
+    assert {(r.controller, r.overrides["vehicle.initial_speed_kmh"]) for r in RUNS} == {
+        ("none", 40.0),
+        ("none", 60.0),
+        ("fixed_pressure", 40.0),
+        ("fixed_pressure", 60.0),
+    }
 
 
 def test_serial_and_parallel_sweeps_give_identical_rows(tmp_path):
@@ -29,12 +36,17 @@ def test_serial_and_parallel_sweeps_give_identical_rows(tmp_path):
     assert _strip(serial) == _strip(pool)
     assert all(r["error"] == "" for r in serial)
     # faster from 40 than from 60 km/h, and a physics-bounded distance (Li's road: mu_locked 0.41)
-    d = {(r["controller"], r["param:vehicle.initial_speed_kmh"]): r["stopping_distance_m"] for r in serial}
+    d = {
+        (r["controller"], r["param:vehicle.initial_speed_kmh"]): r["stopping_distance_m"]
+        for r in serial
+    }
     assert d[("none", 40.0)] < d[("none", 60.0)]
     assert d[("none", 60.0)] == pytest.approx((60 / 3.6) ** 2 / (2 * 9.81 * 0.4138), rel=0.05)
     out = sweep.write_table(serial, tmp_path / "sweep.csv")
     back = sweep.read_table(out)
-    assert [r["stopping_distance_m"] for r in back] == pytest.approx([r["stopping_distance_m"] for r in serial])
+    assert [r["stopping_distance_m"] for r in back] == pytest.approx(
+        [r["stopping_distance_m"] for r in serial]
+    )
     png = sweep.plot_table(back, x="param:vehicle.initial_speed_kmh", path=tmp_path / "sweep.png")
     assert png.stat().st_size > 1000
 
@@ -48,13 +60,18 @@ def test_dask_local_cluster_gives_the_serial_rows():
 
 
 def test_a_bad_run_is_a_row_with_its_error_not_a_dead_sweep():
-    rows = sweep.run_sweep([sweep.Run("quarter_li_defined_road", overrides={"vehicle.initial_speed_kmh": -5})])
+    rows = sweep.run_sweep(
+        [sweep.Run("quarter_li_defined_road", overrides={"vehicle.initial_speed_kmh": -5})]
+    )
     assert "vehicle" in rows[0]["error"] and "initial_speed_kmh" in rows[0]["error"]
     assert math.isnan(rows[0].get("stopping_distance_m", float("nan")))
 
 
 def test_parse_param_and_backend_errors():
-    assert sweep.parse_param("vehicle.initial_speed_kmh=50,100") == ("vehicle.initial_speed_kmh", [50, 100])
+    assert sweep.parse_param("vehicle.initial_speed_kmh=50,100") == (
+        "vehicle.initial_speed_kmh",
+        [50, 100],
+    )
     with pytest.raises(ScenarioError, match="FIELD=V1"):
         sweep.parse_param("nonsense")
     with pytest.raises(ScenarioError, match="allowed"):

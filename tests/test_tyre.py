@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from abs_mj.errors import ParameterError
 from abs_mj import tyre
+from abs_mj.errors import ParameterError
 from abs_mj.tyre import (
     LI_DEFINED_ROAD,
     MF_SURFACES,
@@ -139,7 +139,9 @@ def test_load_term():
     base = SURFACES["dry_asphalt"]
     loaded = surface("dry_asphalt", c5=0.0015)
     assert loaded.mu(0.2, 0.0, 0.0) == base.mu(0.2)
-    assert loaded.mu(0.2, 0.0, 4000.0) == pytest.approx(base.mu(0.2) * (1 - 0.0015 * 16.0), rel=1e-14)
+    assert loaded.mu(0.2, 0.0, 4000.0) == pytest.approx(
+        base.mu(0.2) * (1 - 0.0015 * 16.0), rel=1e-14
+    )
     assert loaded.mu(0.2, 0.0, 8000.0) < loaded.mu(0.2, 0.0, 4000.0) < base.mu(0.2, 0.0, 4000.0)
     # the load term scales the curve: same peak slip, lower peak
     assert peak(loaded, load_n=6000.0)[0] == pytest.approx(peak(base)[0], abs=1e-12)
@@ -207,7 +209,9 @@ def test_magic_formula_surface_presets_peak_at_d(name):
 
 
 def test_magic_formula_variant_order():
-    mus = [peak(MagicFormula.for_surface(n))[1] for n in ("dry_asphalt", "wet_asphalt", "snow", "ice")]
+    mus = [
+        peak(MagicFormula.for_surface(n))[1] for n in ("dry_asphalt", "wet_asphalt", "snow", "ice")
+    ]
     assert mus == sorted(mus, reverse=True)
     with pytest.raises(ParameterError, match="allowed"):
         MagicFormula.for_surface("gravel")
@@ -288,10 +292,14 @@ def test_combined_mf_blend_between_similarity_and_ellipse():
         q = (mx / a) ** 2 + (my / b) ** 2
         assert 0.9 < q <= 1.0 + 1e-12
         w = s * s
-        assert mx == pytest.approx((1 - w) * a * sx / s + w * sx / math.hypot(sx / a, sy / b), rel=1e-12)
+        assert mx == pytest.approx(
+            (1 - w) * a * sx / s + w * sx / math.hypot(sx / a, sy / b), rel=1e-12
+        )
 
 
-ANISOTROPIC_MF = MagicFormula(b=15.0, c=1.6, d=1.1, e=0.5, b_y=6.0, c_y=1.2, d_y=0.8, e_y=0.0, name="aniso")
+ANISOTROPIC_MF = MagicFormula(
+    b=15.0, c=1.6, d=1.1, e=0.5, b_y=6.0, c_y=1.2, d_y=0.8, e_y=0.0, name="aniso"
+)
 
 
 @pytest.mark.parametrize("model", [*MF_SURFACES.values(), ANISOTROPIC_MF], ids=lambda m: m.name)
@@ -422,14 +430,24 @@ def test_make_model_examples():
     assert yt.theta == pytest.approx(YI_TABLE_I_THETA)
     b = make_model("burckhardt", c1=1, c2=20, c3=0.5)  # TOML ints accepted as floats
     assert isinstance(b.c1, float)
-    assert set(MODELS) == {"burckhardt", "yi_burckhardt", "yi_loglinear", "rational", "magic_formula"}
+    assert set(MODELS) == {
+        "burckhardt",
+        "yi_burckhardt",
+        "yi_loglinear",
+        "rational",
+        "magic_formula",
+    }
 
 
 @pytest.mark.parametrize(
     "kind,params,words",
     [
         ("pacejka96", {}, ["pacejka96", "burckhardt", "magic_formula"]),
-        ("rational", {"mu_peak": 0.6, "slip_peak": 0.4, "stiffness": 3}, ["stiffness", "mu_peak", "slip_peak"]),
+        (
+            "rational",
+            {"mu_peak": 0.6, "slip_peak": 0.4, "stiffness": 3},
+            ["stiffness", "mu_peak", "slip_peak"],
+        ),
         ("rational", {"mu_peak": "0.6", "slip_peak": 0.4}, ["mu_peak", "real number"]),
         ("rational", {"mu_peak": True, "slip_peak": 0.4}, ["mu_peak"]),
         ("rational", {"mu_peak": 0.6}, ["slip_peak"]),

@@ -2,8 +2,12 @@
 
 
 def test_abs_run_fixture(abs_run):
-    r = abs_run("quarter_li_defined_road", controller="fixed_pressure", params={"pressure_bar": 20.0},
-                vehicle={"initial_speed_kmh": 50.0})
+    r = abs_run(
+        "quarter_li_defined_road",
+        controller="fixed_pressure",
+        params={"pressure_bar": 20.0},
+        vehicle={"initial_speed_kmh": 50.0},
+    )
     assert r.scenario.config["controller"]["name"] == "fixed_pressure"
     assert r.metrics["initial_speed_mps"] > 13.0 and r.metrics["stopped"]
 

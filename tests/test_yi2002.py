@@ -19,16 +19,26 @@ import math
 import numpy as np
 import pytest
 
-from abs_mj import controllers
-from abs_mj import tyre
-from abs_mj.errors import ParameterError
+from abs_mj import controllers, tyre
 from abs_mj.controllers.base import WheelMeasurement
-from abs_mj.controllers.yi2002 import (YiAdaptive, YiAdaptiveParams, YiIdealPeakSlip, lemma4_conditions,
-                                lemma4_project, paa_step, predict, pressure_law, regressor)
+from abs_mj.controllers.yi2002 import (
+    YiAdaptive,
+    YiAdaptiveParams,
+    YiIdealPeakSlip,
+    lemma4_conditions,
+    lemma4_project,
+    paa_step,
+    predict,
+    pressure_law,
+    regressor,
+)
+from abs_mj.errors import ParameterError
 from abs_mj.scenarios.papers import yi2002 as rep
 
 TABLE_I = tyre.YI_TABLE_I_THETA
-ROAD = tyre.YiBurckhardt(c1=1.09429, c2=15.85996, c3=0.44261, c4=0.01)  # scenarios/files/yi2002_*.toml
+ROAD = tyre.YiBurckhardt(
+    c1=1.09429, c2=15.85996, c3=0.44261, c4=0.01
+)  # scenarios/files/yi2002_*.toml
 DEFAULT_GAINS = YiAdaptiveParams().gains
 
 
@@ -44,7 +54,9 @@ def theta_road():
 
 def test_regressor_is_eq9():
     lam, v = 0.2, 10.0
-    assert regressor(lam, v) == pytest.approx((1.0, -lam, lam * math.log(lam), math.log(lam), -v), abs=1e-15)
+    assert regressor(lam, v) == pytest.approx(
+        (1.0, -lam, lam * math.log(lam), math.log(lam), -v), abs=1e-15
+    )
     model = tyre.YiLogLinear.from_theta(TABLE_I)
     for lam in (0.01, 0.1, 0.233, 0.45):
         for v in (0.0, 15.0, 30.0):
@@ -78,8 +90,13 @@ def test_paa_step_euler_limit_zoh_exactness_and_appendix_signs():
     dt = 1e-6
     new, _ = paa_step(th, g, slip=lam, speed_mps=v, mu=mu, dt_s=dt)
     d_err = [-(a - b) / dt for a, b in zip(new, th)]  # rate of Theta - Theta_hat
-    listing = [-g[0] * y_err, g[1] * lam * y_err, -g[2] * lam * math.log(lam) * y_err,
-               -g[3] * math.log(lam) * y_err, g[4] * v * y_err]
+    listing = [
+        -g[0] * y_err,
+        g[1] * lam * y_err,
+        -g[2] * lam * math.log(lam) * y_err,
+        -g[3] * math.log(lam) * y_err,
+        g[4] * v * y_err,
+    ]
     assert d_err == pytest.approx(listing, rel=1e-4)
     assert d_err[0] < 0 and all(x > 0 for x in d_err[1:])
     with pytest.raises(ParameterError):
@@ -103,7 +120,14 @@ def test_lemma4_conditions_of_the_scenarios(theta_road):
     lm = tyre.peak(ROAD)[0]
     kw = dict(initial_slip=0.002, speed_mps=30.0, slip_peak=lm)
     c = lemma4_conditions(theta_road, YiAdaptiveParams().theta0, DEFAULT_GAINS, **kw)
-    assert c["signs"] and c["ratio"] and c["gamma4"] and c["lemma4"] and c["gamma32"] and c["lemma3_gains"]
+    assert (
+        c["signs"]
+        and c["ratio"]
+        and c["gamma4"]
+        and c["lemma4"]
+        and c["gamma32"]
+        and c["lemma3_gains"]
+    )
     assert c["p4_case"] == 1.0
     assert c["theorem2"]  # (38) holds at the start
     assert c["gamma4_min"] < 0.1 < DEFAULT_GAINS[3]
@@ -119,13 +143,22 @@ def test_peak_slip_from_theta_eq11_12(theta_road):
     lm, mum = tyre.yi_peak(TABLE_I)
     _, _, p3, p4, p5 = TABLE_I
     p2 = TABLE_I[1]
-    assert p3 * lm * (math.log(lm) + 1.0) - (p2 * lm - p4) == pytest.approx(0.0, abs=1e-9)  # eq. (12)
+    assert p3 * lm * (math.log(lm) + 1.0) - (p2 * lm - p4) == pytest.approx(
+        0.0, abs=1e-9
+    )  # eq. (12)
     s_num, mu_num = tyre.peak(model, method="numeric")
     assert lm == pytest.approx(s_num, abs=1e-6) and mum == pytest.approx(mu_num, rel=1e-9)
-    for v in (0.0, 30.0):  # eq. (11): the peak slip does not move with speed, the peak scales e^(-p5 v)
+    for v in (
+        0.0,
+        30.0,
+    ):  # eq. (11): the peak slip does not move with speed, the peak scales e^(-p5 v)
         lv, mv = tyre.yi_peak(TABLE_I, speed_mps=v)
         assert lv == pytest.approx(lm, abs=1e-12)
-        assert mv == pytest.approx(model.mu(lm, v), rel=1e-12) == pytest.approx(mum * math.exp(-p5 * v))
+        assert (
+            mv
+            == pytest.approx(model.mu(lm, v), rel=1e-12)
+            == pytest.approx(mum * math.exp(-p5 * v))
+        )
     # no maximum below the cap -> the cap, footnote 4 (0.45)
     assert tyre.yi_peak((0.0, -1.0, 0.0, 1.0, 0.0))[0] == tyre.YI_SLIP_LIMIT
     # the road's eq. (8) fit puts the peak where eq. (7) has it (model error of (8))
@@ -142,16 +175,35 @@ def test_pressure_law_gives_s_tilde_dot_eq_minus_xi_s_tilde():
     vdot = -g * mu - d * v * v  # (5)
     for s in (1.0, 5.0, 6.5):
         st = s - lam_m * v
-        pb, _ = pressure_law(mb=1.0 / kb, mu=mu, speed_mps=v, s_tilde=st, slip_peak=lam_m, accel_mps2=vdot,
-                             a=a, b=0.0, c=g, d=d, e=e, xi=xi)
+        pb, _ = pressure_law(
+            mb=1.0 / kb,
+            mu=mu,
+            speed_mps=v,
+            s_tilde=st,
+            slip_peak=lam_m,
+            accel_mps2=vdot,
+            a=a,
+            b=0.0,
+            c=g,
+            d=d,
+            e=e,
+            xi=xi,
+        )
         sdot = -(a + g) * mu - d * v * v + e * kb * pb  # (6), b = 0
         assert sdot - lam_m * vdot == pytest.approx(-xi * st, abs=1e-9)  # (13)-(15) with M_b exact
 
 
 def _meas(*, v: float, slip: float, accel: float, t: float = 0.0) -> WheelMeasurement:
-    return WheelMeasurement(t_s=t, wheel="fl", wheel_speed_radps=v * (1.0 - slip) / 0.3, wheel_radius_m=0.3157,
-                            reference_speed_mps=v, longitudinal_accel_mps2=accel, master_pressure_pa=150e5,
-                            vehicle_speed_mps=v)
+    return WheelMeasurement(
+        t_s=t,
+        wheel="fl",
+        wheel_speed_radps=v * (1.0 - slip) / 0.3,
+        wheel_radius_m=0.3157,
+        reference_speed_mps=v,
+        longitudinal_accel_mps2=accel,
+        master_pressure_pa=150e5,
+        vehicle_speed_mps=v,
+    )
 
 
 def test_brake_gain_law_sign_eq18():
@@ -171,7 +223,12 @@ def test_registered_and_validated():
     assert YiIdealPeakSlip.needs_truth and not getattr(YiAdaptive, "needs_truth", False)
     c = controllers.make("yi_adaptive", params={"accel_source": "speed"})
     assert c.period_s == 0.001 and c.internals()["slip_peak_est"] == pytest.approx(0.2041, abs=1e-3)
-    for bad in ({"accel_source": "gps"}, {"gamma4": -1.0}, {"slip_limit": 0.0}, {"sign_projection": 1}):
+    for bad in (
+        {"accel_source": "gps"},
+        {"gamma4": -1.0},
+        {"slip_limit": 0.0},
+        {"sign_projection": 1},
+    ):
         with pytest.raises(ParameterError):
             controllers.make("yi_adaptive", params=bad)
 
@@ -196,17 +253,28 @@ def test_lemma4_signs_underestimate_peak_slip_and_friction_whole_stop():
     assert e["final_slip_peak_est"] < e["slip_peak_true"] - 0.02
 
 
-@pytest.mark.parametrize("delta", [
-    (-0.05, 0.05, 0.05, -0.0105, 0.001),  # half the default margins
-    (-0.25, 0.25, 0.25, -0.0525, 0.005),  # 2.5 times
-    (-0.15, 0.06, 0.25, 0.006, 0.003),    # p4~(0) < 0: case 2 of Lemma 4
-])
+@pytest.mark.parametrize(
+    "delta",
+    [
+        (-0.05, 0.05, 0.05, -0.0105, 0.001),  # half the default margins
+        (-0.25, 0.25, 0.25, -0.0525, 0.005),  # 2.5 times
+        (-0.15, 0.06, 0.25, 0.006, 0.003),  # p4~(0) < 0: case 2 of Lemma 4
+    ],
+)
 def test_lemma4_underestimation_for_other_initial_estimates(theta_road, delta):
     t0 = [a + b for a, b in zip(theta_road, delta)]
-    c = lemma4_conditions(theta_road, t0, DEFAULT_GAINS, initial_slip=0.002, speed_mps=30.0,
-                          slip_peak=tyre.peak(ROAD)[0])
+    c = lemma4_conditions(
+        theta_road,
+        t0,
+        DEFAULT_GAINS,
+        initial_slip=0.002,
+        speed_mps=30.0,
+        slip_peak=tyre.peak(ROAD)[0],
+    )
     assert c["lemma4"]
-    run = rep.run_case("yi2002_underestimation", params=dict(zip(("ln_p1_0", "p2_0", "p3_0", "p4_0", "p5_0"), t0)))
+    run = rep.run_case(
+        "yi2002_underestimation", params=dict(zip(("ln_p1_0", "p2_0", "p3_0", "p4_0", "p5_0"), t0))
+    )
     e = rep.estimate_errors(run)
     assert e["max_slip_over"] <= 0.0 and e["max_mu_over"] <= 0.0, e
 
@@ -214,8 +282,10 @@ def test_lemma4_underestimation_for_other_initial_estimates(theta_road, delta):
 def test_same_on_an_exact_eq8_road(theta_road):
     """The plant's eq. (7) is not the estimator's eq. (8): on an exact eq. (8) road the result is
     the same, so the model mismatch is not what keeps the estimates low."""
-    run = rep.run_case("yi2002_underestimation",
-                       surfaces={"yi_table_i": {"model": "yi_loglinear", "theta": list(theta_road)}})
+    run = rep.run_case(
+        "yi2002_underestimation",
+        surfaces={"yi_table_i": {"model": "yi_loglinear", "theta": list(theta_road)}},
+    )
     e = rep.estimate_errors(run, theta_true=theta_road)
     base = rep.estimate_errors(rep.run_case("yi2002_underestimation"))
     assert e["max_slip_over"] <= 0.0 and e["max_mu_over"] <= 0.0 and e["lemma4_signs_kept"] == 1.0
@@ -233,9 +303,16 @@ def test_wrong_signs_overshoot_fig9b_and_the_cap_keeps_the_stop():
     assert ea["final_slip_peak_est"] == pytest.approx(tyre.YI_SLIP_LIMIT)  # footnote 4
     for r in (wrong, allw):  # Yi: "the emergency braking maneuver was accomplished in both cases"
         m = r.result.metrics
-        assert r.result.error is None and m["stopped"] and max(m["lock_time_above_15kmh_s"].values()) == 0.0
+        assert (
+            r.result.error is None
+            and m["stopped"]
+            and max(m["lock_time_above_15kmh_s"].values()) == 0.0
+        )
     # Yi: a bad lambda_m estimate lengthens the stop -- only when it runs far past the peak here
-    assert allw.result.metrics["stopping_distance_m"] > good.result.metrics["stopping_distance_m"] + 1.0
+    assert (
+        allw.result.metrics["stopping_distance_m"]
+        > good.result.metrics["stopping_distance_m"] + 1.0
+    )
 
 
 def test_sign_projection_restores_underestimation(theta_road):
@@ -253,8 +330,10 @@ def test_sign_projection_restores_underestimation(theta_road):
 
 
 def test_stopping_distance_vs_ideal_and_locked():
-    d = {n: rep.run_case(f"yi2002_{n}").result.metrics["stopping_distance_m"]
-         for n in ("ideal", "underestimation", "locked")}
+    d = {
+        n: rep.run_case(f"yi2002_{n}").result.metrics["stopping_distance_m"]
+        for n in ("ideal", "underestimation", "locked")
+    }
     # the ideal peak-slip law is a bound; Yi: "close to minimal braking distance" -- we read "close"
     # as within 5 % (ours: +3.1 %, the cost of the conservative peak slip 0.178 vs 0.231)
     assert d["ideal"] <= d["underestimation"] <= 1.05 * d["ideal"]
@@ -280,14 +359,19 @@ def test_why_no_convergence_within_a_stop():
     g = np.sqrt(np.array(DEFAULT_GAINS))
     for name in ("yi2002_underestimation", "yi2002_excitation"):
         run = rep.run_case(name)
-        u = np.array([regressor(d["slip"], d["speed_mps"]) for d in run.samples if d["adapting"] > 0])
+        u = np.array(
+            [regressor(d["slip"], d["speed_mps"]) for d in run.samples if d["adapting"] > 0]
+        )
         w = np.linalg.eigvalsh((g[:, None] * (u.T @ u / len(u))) * g[None, :])
         assert 1.0 / w[0] > 1e4 * run.result.metrics["stopping_time_s"]
         assert 1.0 / w[-1] < 0.1
 
 
-@pytest.mark.xfail(strict=True, reason="Not reproduced: the paper's convergence under persistent excitation "
-                   "does not happen within one emergency stop (PAA time constants 1e2-1e5 s, see above)")
+@pytest.mark.xfail(
+    strict=True,
+    reason="Not reproduced: the paper's convergence under persistent excitation "
+    "does not happen within one emergency stop (PAA time constants 1e2-1e5 s, see above)",
+)
 def test_closed_loop_estimate_converges_with_excitation():
     e = rep.estimate_errors(rep.run_case("yi2002_excitation"))
     assert abs(e["final_slip_peak_est"] - e["slip_peak_true"]) < 0.01

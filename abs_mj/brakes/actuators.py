@@ -51,8 +51,16 @@ class QuantisedTorqueActuator:
     nearest of ``levels`` equally spaced levels (7 levels over 0-1500 N m by default) and reaches
     the wheel dead_time_s later (Mauer: ~35 ms). Attribute torque_nm [N m]."""
 
-    __slots__ = ("params", "dt_s", "dead_time_s", "levels_nm", "_inv_step", "_top", "_delay",
-                 "torque_nm")
+    __slots__ = (
+        "params",
+        "dt_s",
+        "dead_time_s",
+        "levels_nm",
+        "_inv_step",
+        "_top",
+        "_delay",
+        "torque_nm",
+    )
 
     def __init__(
         self, *, params: QuantiserParams | None = None, dt_s: float, dead_time_s: float = 0.035
@@ -60,8 +68,7 @@ class QuantisedTorqueActuator:
         self.params = QuantiserParams() if params is None else params
         if not isinstance(self.params, QuantiserParams):
             raise ParameterError(
-                "QuantisedTorqueActuator.params: must be a QuantiserParams, "
-                f"got {self.params!r}"
+                f"QuantisedTorqueActuator.params: must be a QuantiserParams, got {self.params!r}"
             )
         self.dt_s = check_dt("QuantisedTorqueActuator", dt_s)
         self.dead_time_s = check_range(
@@ -149,8 +156,21 @@ class ElectricMotorBrake:
     the steady-state voltage V = -R T*/Km + Kb w (clipped to +-max_voltage_v), so the torque
     follows with the electrical time constant L/R (22.4 ms with Dash's values)."""
 
-    __slots__ = ("params", "dt_s", "_a", "_r", "_kb", "_km", "_vmax", "_tmax", "_delay",
-                 "current_a", "voltage_v", "motor_torque_nm", "brake_torque_nm")
+    __slots__ = (
+        "params",
+        "dt_s",
+        "_a",
+        "_r",
+        "_kb",
+        "_km",
+        "_vmax",
+        "_tmax",
+        "_delay",
+        "current_a",
+        "voltage_v",
+        "motor_torque_nm",
+        "brake_torque_nm",
+    )
 
     def __init__(
         self, *, params: ElectricMotorParams | None = None, dt_s: float, dead_time_s: float = 0.0
@@ -158,8 +178,7 @@ class ElectricMotorBrake:
         self.params = ElectricMotorParams() if params is None else params
         if not isinstance(self.params, ElectricMotorParams):
             raise ParameterError(
-                "ElectricMotorBrake.params: must be an ElectricMotorParams, "
-                f"got {self.params!r}"
+                f"ElectricMotorBrake.params: must be an ElectricMotorParams, got {self.params!r}"
             )
         self.dt_s = check_dt("ElectricMotorBrake", dt_s)
         dead = check_range("ElectricMotorBrake", "dead_time_s", dead_time_s, 0.0, 0.1, "s")

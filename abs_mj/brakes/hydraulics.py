@@ -44,8 +44,19 @@ class Pedal:
     """Pedal + master cylinder: a rate-limited ramp of master pressure [Pa] to the driver's target,
     and the front (= master) and rear (proportioned) axle inlet pressures [Pa]."""
 
-    __slots__ = ("params", "dt_s", "_max", "_up", "_down", "_ratio", "_knee", "_slope",
-                 "master_pressure_pa", "front_pressure_pa", "rear_pressure_pa")
+    __slots__ = (
+        "params",
+        "dt_s",
+        "_max",
+        "_up",
+        "_down",
+        "_ratio",
+        "_knee",
+        "_slope",
+        "master_pressure_pa",
+        "front_pressure_pa",
+        "rear_pressure_pa",
+    )
 
     def __init__(self, *, params: PedalParams | None = None, dt_s: float) -> None:
         self.params = PedalParams() if params is None else params
@@ -116,9 +127,28 @@ class HydraulicModulator:
     """
 
     __slots__ = (
-        "params", "axle", "dt_s", "dead_time_s", "delay_steps", "torque_gain_nm_per_pa",
-        "_inv_gain", "_p0", "_band", "_check", "_qi", "_ci", "_ii", "_qd", "_cd", "_id",
-        "_kbuf", "_vbuf", "_idx", "pressure_pa", "torque_nm", "valve_mode",
+        "params",
+        "axle",
+        "dt_s",
+        "dead_time_s",
+        "delay_steps",
+        "torque_gain_nm_per_pa",
+        "_inv_gain",
+        "_p0",
+        "_band",
+        "_check",
+        "_qi",
+        "_ci",
+        "_ii",
+        "_qd",
+        "_cd",
+        "_id",
+        "_kbuf",
+        "_vbuf",
+        "_idx",
+        "pressure_pa",
+        "torque_nm",
+        "valve_mode",
     )
 
     def __init__(
@@ -164,8 +194,13 @@ class HydraulicModulator:
 
     def reset(self, *, pressure_pa: float | None = None) -> None:
         """Pressure back to p0 (or ``pressure_pa``), dead-time buffer filled with None."""
-        p = self._p0 if pressure_pa is None else check_range(
-            "HydraulicModulator.reset", "pressure_pa", pressure_pa, self._p0, 1.0e9, "Pa")
+        p = (
+            self._p0
+            if pressure_pa is None
+            else check_range(
+                "HydraulicModulator.reset", "pressure_pa", pressure_pa, self._p0, 1.0e9, "Pa"
+            )
+        )
         self.pressure_pa = p
         self.torque_nm = self.torque_gain_nm_per_pa * p  # Li eq. (18)
         self.valve_mode = ValveMode.INCREASE
@@ -181,11 +216,11 @@ class HydraulicModulator:
         e = pm - p
         if e > 0.0:
             x = (e * PA_TO_BAR) ** self._qi - self._ci  # Li eq. (17), integrated over dt
-            q = pm - x ** self._ii * BAR_PA if x > 0.0 else pm
+            q = pm - x**self._ii * BAR_PA if x > 0.0 else pm
             return pm if q <= p else q  # no representable progress: gap below float resolution
         if e < 0.0:
             x = (-e * PA_TO_BAR) ** self._qi - self._ci  # Li eq. (17), reverse flow
-            q = pm + x ** self._ii * BAR_PA if x > 0.0 else pm
+            q = pm + x**self._ii * BAR_PA if x > 0.0 else pm
             return pm if q >= p else q
         return p
 
@@ -196,7 +231,7 @@ class HydraulicModulator:
         e = p - p0
         if e > 0.0:
             x = (e * PA_TO_BAR) ** self._qd - self._cd  # Li eq. (17), integrated over dt
-            q = p0 + x ** self._id * BAR_PA if x > 0.0 else p0
+            q = p0 + x**self._id * BAR_PA if x > 0.0 else p0
             # The tail below one ulp of p can last many steps: a step without representable
             # progress means the gap is below float resolution, so snap to p0.
             return p0 if q >= p else q

@@ -55,8 +55,12 @@ def native_brakes_lib() -> Any:
 def native_applies(params: Any, *, n_wheels: int, dt_s: Any) -> bool:
     """True if the native twin can run these brakes: valid arguments, the hydraulic actuator and
     no regen."""
-    if not (isinstance(params, BrakeParams) and params.actuator == "hydraulic"
-            and params.regen is None and n_wheels in (1, 4)):
+    if not (
+        isinstance(params, BrakeParams)
+        and params.actuator == "hydraulic"
+        and params.regen is None
+        and n_wheels in (1, 4)
+    ):
         return False
     try:
         check_dt("BrakeSystem", dt_s)
@@ -253,9 +257,18 @@ class NativeBrakeSystem(BrakeSystem):
         # Commands are encoded only when they change: the same tuple, or the same list holding
         # the same (immutable) entries, identity for identity, needs no new encoding.
         s = self._cmd_snap
-        if commands is not self._cmd_obj or (s is not None and not (
-                (commands[0] is s[0] and commands[1] is s[1] and commands[2] is s[2]
-                 and commands[3] is s[3])
-                if self.n_wheels == 4 else all(a is b for a, b in zip(commands, s)))):
+        if commands is not self._cmd_obj or (
+            s is not None
+            and not (
+                (
+                    commands[0] is s[0]
+                    and commands[1] is s[1]
+                    and commands[2] is s[2]
+                    and commands[3] is s[3]
+                )
+                if self.n_wheels == 4
+                else all(a is b for a, b in zip(commands, s))
+            )
+        ):
             self._encode(commands, target)
         self._native_step(self._native_addr, target)

@@ -47,15 +47,30 @@ class PedalParams:
     def __post_init__(self) -> None:
         o = "PedalParams"
         check_range(o, "max_pressure_pa", self.max_pressure_pa, 10 * BAR_PA, 300 * BAR_PA, "Pa")
-        check_range(o, "apply_rate_pa_per_s", self.apply_rate_pa_per_s, 0.0, 1.0e10, "Pa/s",
-                    lo_open=True)
-        check_range(o, "release_rate_pa_per_s", self.release_rate_pa_per_s, 0.0, 1.0e10, "Pa/s",
-                    lo_open=True)
+        check_range(
+            o, "apply_rate_pa_per_s", self.apply_rate_pa_per_s, 0.0, 1.0e10, "Pa/s", lo_open=True
+        )
+        check_range(
+            o,
+            "release_rate_pa_per_s",
+            self.release_rate_pa_per_s,
+            0.0,
+            1.0e10,
+            "Pa/s",
+            lo_open=True,
+        )
         check_range(o, "rear_ratio", self.rear_ratio, 0.0, 1.0, lo_open=True)
-        check_range(o, "knee_pressure_pa", self.knee_pressure_pa, 0.0, self.max_pressure_pa,
-                    "Pa (0 .. max_pressure_pa)")
-        check_range(o, "knee_slope", self.knee_slope, 0.0, 1.0,
-                    "(1 = no proportioning valve)", lo_open=True)
+        check_range(
+            o,
+            "knee_pressure_pa",
+            self.knee_pressure_pa,
+            0.0,
+            self.max_pressure_pa,
+            "Pa (0 .. max_pressure_pa)",
+        )
+        check_range(
+            o, "knee_slope", self.knee_slope, 0.0, 1.0, "(1 = no proportioning valve)", lo_open=True
+        )
 
 
 @dataclass(frozen=True)
@@ -112,14 +127,18 @@ class ModulatorParams:
 
     def __post_init__(self) -> None:
         o = "ModulatorParams"
-        check_range(o, "increase_coeff", self.increase_coeff, 0.0, 1.0e4, "bar^(1-n)/s",
-                    lo_open=True)
-        check_range(o, "increase_exponent", self.increase_exponent, 0.0, 1.0,
-                    lo_open=True, hi_open=True)
-        check_range(o, "decrease_coeff", self.decrease_coeff, 0.0, 1.0e4, "bar^(1-n)/s",
-                    lo_open=True)
-        check_range(o, "decrease_exponent", self.decrease_exponent, 0.0, 1.0,
-                    lo_open=True, hi_open=True)
+        check_range(
+            o, "increase_coeff", self.increase_coeff, 0.0, 1.0e4, "bar^(1-n)/s", lo_open=True
+        )
+        check_range(
+            o, "increase_exponent", self.increase_exponent, 0.0, 1.0, lo_open=True, hi_open=True
+        )
+        check_range(
+            o, "decrease_coeff", self.decrease_coeff, 0.0, 1.0e4, "bar^(1-n)/s", lo_open=True
+        )
+        check_range(
+            o, "decrease_exponent", self.decrease_exponent, 0.0, 1.0, lo_open=True, hi_open=True
+        )
         check_range(o, "reservoir_pressure_pa", self.reservoir_pressure_pa, 0.0, 5 * BAR_PA, "Pa")
         check_range(o, "demand_band_pa", self.demand_band_pa, 0.0, 10 * BAR_PA, "Pa")
         check_bool(o, "check_valve", self.check_valve)
@@ -136,8 +155,9 @@ class QuantiserParams:
 
     def __post_init__(self) -> None:
         check_int("QuantiserParams", "levels", self.levels, 2, 1024)
-        check_range("QuantiserParams", "max_torque_nm", self.max_torque_nm, 0.0, 1.0e4, "N m",
-                    lo_open=True)
+        check_range(
+            "QuantiserParams", "max_torque_nm", self.max_torque_nm, 0.0, 1.0e4, "N m", lo_open=True
+        )
 
 
 @dataclass(frozen=True)
@@ -185,8 +205,15 @@ class ElectricMotorParams:
         check_range(o, "inductance_h", self.inductance_h, 0.0, 1.0, "H", lo_open=True)
         check_range(o, "resistance_ohm", self.resistance_ohm, 0.0, 100.0, "ohm", lo_open=True)
         check_range(o, "back_emf_v_s_per_rad", self.back_emf_v_s_per_rad, 0.0, 100.0, "V s/rad")
-        check_range(o, "torque_constant_nm_per_a", self.torque_constant_nm_per_a, 0.0, 100.0,
-                    "N m/A", lo_open=True)
+        check_range(
+            o,
+            "torque_constant_nm_per_a",
+            self.torque_constant_nm_per_a,
+            0.0,
+            100.0,
+            "N m/A",
+            lo_open=True,
+        )
         check_range(o, "max_voltage_v", self.max_voltage_v, 0.0, 1.0e4, "V", lo_open=True)
         check_range(o, "max_torque_nm", self.max_torque_nm, 0.0, 1.0e4, "N m", lo_open=True)
 
@@ -226,9 +253,7 @@ class BrakeParams:
             ("motor", ElectricMotorParams),
         ):
             if not isinstance(getattr(self, name), cls):
-                raise param_error(
-                    o, name, f"must be a {cls.__name__}, got {getattr(self, name)!r}"
-                )
+                raise param_error(o, name, f"must be a {cls.__name__}, got {getattr(self, name)!r}")
         check_range(o, "dead_time_s", self.dead_time_s, 0.0, 0.1, "s")
         if self.actuator not in ACTUATORS:
             raise param_error(
@@ -239,8 +264,10 @@ class BrakeParams:
                 raise param_error(o, "regen", f"must be a RegenParams or None, got {self.regen!r}")
             if self.actuator != "hydraulic":
                 raise param_error(
-                    o, "regen", "is only allowed with actuator 'hydraulic' (Li blending), "
-                    f"got actuator {self.actuator!r}"
+                    o,
+                    "regen",
+                    "is only allowed with actuator 'hydraulic' (Li blending), "
+                    f"got actuator {self.actuator!r}",
                 )
 
 

@@ -54,9 +54,7 @@ def _spellings(field_names: Sequence[str]) -> dict[str, tuple[str, float]]:
     return out
 
 
-def _convert_table(
-    table: Any, names: Sequence[str], path: str, prefix: str
-) -> dict[str, Any]:
+def _convert_table(table: Any, names: Sequence[str], path: str, prefix: str) -> dict[str, Any]:
     if not isinstance(table, Mapping):
         raise ParameterError(f"{prefix}{path}: must be a table (mapping), got {table!r}")
     spell = _spellings(names)

@@ -180,8 +180,7 @@ class BrakeSystem:
         modes = self._mode
         for w, wheel in enumerate(self._wheels):
             kind, value = encode_command(commands[w])  # raises after the wheels before w stepped
-            wheel.step(kind, value, pf if is_front[w] else pr,
-                       0.0 if speeds is None else speeds[w])
+            wheel.step(kind, value, pf if is_front[w] else pr, 0.0 if speeds is None else speeds[w])
             pressure[w] = wheel.pressure_pa
             torque[w] = wheel.torque_nm
             hyd[w] = wheel.hydraulic_torque_nm

@@ -44,8 +44,14 @@ class WheelBrake:
 class HydraulicWheel(WheelBrake):
     """A HydraulicModulator (Li eq. 16-18): its pressure, torque and valve mode are the wheel's."""
 
-    __slots__ = ("modulator", "pressure_pa", "torque_nm", "hydraulic_torque_nm",
-                 "regen_torque_nm", "valve_mode")
+    __slots__ = (
+        "modulator",
+        "pressure_pa",
+        "torque_nm",
+        "hydraulic_torque_nm",
+        "regen_torque_nm",
+        "valve_mode",
+    )
 
     def __init__(self, modulator: HydraulicModulator) -> None:
         self.modulator = modulator
@@ -121,8 +127,15 @@ class TorqueWheel(WheelBrake):
     the equivalent pressure T / gain; valve_mode the valve command, else the sign of the torque
     change. Subclasses give ``_actuate(demand, wheel_speed) -> torque``."""
 
-    __slots__ = ("gain", "_last_demand", "pressure_pa", "torque_nm", "hydraulic_torque_nm",
-                 "regen_torque_nm", "valve_mode")
+    __slots__ = (
+        "gain",
+        "_last_demand",
+        "pressure_pa",
+        "torque_nm",
+        "hydraulic_torque_nm",
+        "regen_torque_nm",
+        "valve_mode",
+    )
 
     def __init__(self, gain_nm_per_pa: float) -> None:
         self.gain = gain_nm_per_pa
@@ -214,16 +227,18 @@ def make_wheel(params: BrakeParams, *, front: bool, dt_s: float) -> WheelBrake:
     """The wheel brake of ``params.actuator`` for a front-axle (``front``) or rear-axle wheel."""
     axle = params.front if front else params.rear
     if params.actuator == "hydraulic":
-        m = HydraulicModulator(params=params.modulator, axle=axle, dt_s=dt_s,
-                               dead_time_s=params.dead_time_s)
+        m = HydraulicModulator(
+            params=params.modulator, axle=axle, dt_s=dt_s, dead_time_s=params.dead_time_s
+        )
         regen = params.regen
         if regen is not None and (regen.axles == "all" or (regen.axles == "front") == front):
             return RegenHydraulicWheel(m, RegenerativeBrake(params=regen, dt_s=dt_s))
         return HydraulicWheel(m)
     gain = axle.torque_gain_nm_per_pa
     if params.actuator == "quantised":
-        q = QuantisedTorqueActuator(params=params.quantiser, dt_s=dt_s,
-                                    dead_time_s=params.dead_time_s)
+        q = QuantisedTorqueActuator(
+            params=params.quantiser, dt_s=dt_s, dead_time_s=params.dead_time_s
+        )
         return QuantisedWheel(q, gain)
     e = ElectricMotorBrake(params=params.motor, dt_s=dt_s, dead_time_s=params.dead_time_s)
     return MotorWheel(e, gain)

@@ -23,7 +23,22 @@ from abs_mj.log.schema import TOPICS
 from abs_mj.log.writer import DEFAULT_CHUNK_SIZE, ZSTD_LEVEL, software_versions
 
 __all__ = [
-    "CorruptLogError", "DEFAULT_CHUNK_SIZE", "LogFileError", "McapCanReader", "McapCanWriter",
-    "McapLogger", "Recovery", "RunLog", "TOPICS", "TruncatedLogError", "ZSTD_LEVEL", "decode_measurement",
-    "dumps", "encode_measurement", "model_file", "read_run", "recover", "software_versions",
+    "CorruptLogError",
+    "DEFAULT_CHUNK_SIZE",
+    "LogFileError",
+    "McapCanReader",
+    "McapCanWriter",
+    "McapLogger",
+    "Recovery",
+    "RunLog",
+    "TOPICS",
+    "TruncatedLogError",
+    "ZSTD_LEVEL",
+    "decode_measurement",
+    "dumps",
+    "encode_measurement",
+    "model_file",
+    "read_run",
+    "recover",
+    "software_versions",
 ]

@@ -35,29 +35,47 @@ class McapCanWriter(can.io.generic.BinaryIOMessageWriter):
     ``chunk_size`` [bytes].
     """
 
-    def __init__(self, file: Any, *, topic: str = CAN_TOPIC, compression: str = "zstd",
-                 chunk_size: int = DEFAULT_CHUNK_SIZE, append: bool = False,
-                 **kwargs: Any) -> None:
+    def __init__(
+        self,
+        file: Any,
+        *,
+        topic: str = CAN_TOPIC,
+        compression: str = "zstd",
+        chunk_size: int = DEFAULT_CHUNK_SIZE,
+        append: bool = False,
+        **kwargs: Any,
+    ) -> None:
         if append:
             raise ValueError("McapCanWriter cannot append to an existing MCAP file")
         library = f"abs-mj {abs_mj.__version__} McapCanWriter (python-can {can.__version__})"
-        self._mc = _JsonMcap(file, chunk_size=chunk_size, compression=compression,
-                             library=library)
+        self._mc = _JsonMcap(file, chunk_size=chunk_size, compression=compression, library=library)
         self.file = self._mc.stream
-        self._cid = self._mc.channel(topic, "abs_mj.CanFrame", CAN_FRAME,
-                                     metadata={"source": "python-can"})
+        self._cid = self._mc.channel(
+            topic, "abs_mj.CanFrame", CAN_FRAME, metadata={"source": "python-can"}
+        )
         self._mc.writer.add_metadata("abs_mj.versions", software_versions())
 
     def on_message_received(self, msg: can.Message) -> None:
         data = bytes(msg.data)
-        self._mc.write(self._cid, ns(msg.timestamp), {
-            "t_s": msg.timestamp, "arbitration_id": msg.arbitration_id,
-            "is_extended_id": msg.is_extended_id, "dlc": msg.dlc, "data": list(data),
-            "data_hex": data.hex(), "direction": "rx" if msg.is_rx else "tx",
-            "channel": "" if msg.channel is None else str(msg.channel),
-            "is_remote_frame": msg.is_remote_frame, "is_error_frame": msg.is_error_frame,
-            "is_fd": msg.is_fd, "bitrate_switch": msg.bitrate_switch,
-            "error_state_indicator": msg.error_state_indicator})
+        self._mc.write(
+            self._cid,
+            ns(msg.timestamp),
+            {
+                "t_s": msg.timestamp,
+                "arbitration_id": msg.arbitration_id,
+                "is_extended_id": msg.is_extended_id,
+                "dlc": msg.dlc,
+                "data": list(data),
+                "data_hex": data.hex(),
+                "direction": "rx" if msg.is_rx else "tx",
+                "channel": "" if msg.channel is None else str(msg.channel),
+                "is_remote_frame": msg.is_remote_frame,
+                "is_error_frame": msg.is_error_frame,
+                "is_fd": msg.is_fd,
+                "bitrate_switch": msg.bitrate_switch,
+                "error_state_indicator": msg.error_state_indicator,
+            },
+        )
 
     def file_size(self) -> int:
         return self._mc.stream.tell()
@@ -74,8 +92,14 @@ class McapCanReader(can.io.generic.MessageReader):
     :class:`LogFileError` saying what is wrong (``allow_truncated=True`` only warns).
     """
 
-    def __init__(self, file: Any, *, topics: Sequence[str] | None = None,
-                 allow_truncated: bool = False, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        file: Any,
+        *,
+        topics: Sequence[str] | None = None,
+        allow_truncated: bool = False,
+        **kwargs: Any,
+    ) -> None:
         self._file = file
         self._topics = topics
         self._allow = allow_truncated
@@ -90,15 +114,20 @@ class McapCanReader(can.io.generic.MessageReader):
             for _, d in rows:
                 direction = d.get("direction", "rx")
                 ident = d["arbitration_id"]
-                yield can.Message(timestamp=d["t_s"], arbitration_id=ident,
-                                  is_extended_id=d.get("is_extended_id", ident > 0x7FF),
-                                  dlc=d.get("dlc", len(d["data"])), data=bytes(d["data"]),
-                                  channel=d.get("channel") or None, is_rx=direction != "tx",
-                                  is_remote_frame=d.get("is_remote_frame", False),
-                                  is_error_frame=d.get("is_error_frame", False),
-                                  is_fd=d.get("is_fd", False),
-                                  bitrate_switch=d.get("bitrate_switch", False),
-                                  error_state_indicator=d.get("error_state_indicator", False))
+                yield can.Message(
+                    timestamp=d["t_s"],
+                    arbitration_id=ident,
+                    is_extended_id=d.get("is_extended_id", ident > 0x7FF),
+                    dlc=d.get("dlc", len(d["data"])),
+                    data=bytes(d["data"]),
+                    channel=d.get("channel") or None,
+                    is_rx=direction != "tx",
+                    is_remote_frame=d.get("is_remote_frame", False),
+                    is_error_frame=d.get("is_error_frame", False),
+                    is_fd=d.get("is_fd", False),
+                    bitrate_switch=d.get("bitrate_switch", False),
+                    error_state_indicator=d.get("error_state_indicator", False),
+                )
         if log.problem:
             name = str(self._file) if isinstance(self._file, (str, os.PathLike)) else log.path
             if self._allow:

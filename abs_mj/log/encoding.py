@@ -87,9 +87,13 @@ def _json_template(shape: Any) -> str | None:
     dumps' order), or None where the text could not be checked after filling (it already holds
     "nan", "inf" or "None", or a key that encodes like a hole)."""
     text = _dumps(shape)
-    if ("nan" in text or "inf" in text or "None" in text
-            or text.count(_HOLE_JSON) != _count_holes(shape)
-            or text.count(_RAW_JSON) != _count(shape, _RAW)):
+    if (
+        "nan" in text
+        or "inf" in text
+        or "None" in text
+        or text.count(_HOLE_JSON) != _count_holes(shape)
+        or text.count(_RAW_JSON) != _count(shape, _RAW)
+    ):
         return None
     return text.replace("%", "%%").replace(_HOLE_JSON, "%r").replace(_RAW_JSON, "%s")
 
@@ -113,7 +117,8 @@ def _fill(template: str, values: tuple) -> str | None:
 
 
 MEASUREMENT_FIELDS: tuple[tuple[str, bool], ...] = tuple(
-    (f.name, "None" in str(f.type)) for f in dataclasses.fields(WheelMeasurement))
+    (f.name, "None" in str(f.type)) for f in dataclasses.fields(WheelMeasurement)
+)
 """(name, optional) of each WheelMeasurement field, in declaration order."""
 
 

@@ -68,14 +68,21 @@ _BYTE_TEXT = [str(b) for b in range(256)]  # a CAN data byte as JSON text
 
 
 def _pose(pos: Sequence[float], quat_wxyz: Sequence[float]) -> dict[str, Any]:
-    return {"position": {"x": float(pos[0]), "y": float(pos[1]), "z": float(pos[2])},
-            "orientation": {"x": float(quat_wxyz[1]), "y": float(quat_wxyz[2]),
-                            "z": float(quat_wxyz[3]), "w": float(quat_wxyz[0])}}
+    return {
+        "position": {"x": float(pos[0]), "y": float(pos[1]), "z": float(pos[2])},
+        "orientation": {
+            "x": float(quat_wxyz[1]),
+            "y": float(quat_wxyz[2]),
+            "z": float(quat_wxyz[3]),
+            "w": float(quat_wxyz[0]),
+        },
+    }
 
 
 def model_file(scenario: Any) -> Path:
     """The MJCF file of a scenario's vehicle."""
     from abs_mj.plant import model_path
+
     return Path(model_path(scenario.config["vehicle"]["model"]))
 
 
@@ -90,10 +97,17 @@ class McapLogger(RunObserver):
     ``interrupted`` event and no metrics.
     """
 
-    def __init__(self, out: str | os.PathLike | IO[bytes], *,
-                 chunk_size: int = DEFAULT_CHUNK_SIZE, compression: str = "zstd",
-                 tf_period_s: float = 0.01, qpos_period_s: float = 0.01, every: int = 1,
-                 argv: Sequence[str] | None = None) -> None:
+    def __init__(
+        self,
+        out: str | os.PathLike | IO[bytes],
+        *,
+        chunk_size: int = DEFAULT_CHUNK_SIZE,
+        compression: str = "zstd",
+        tf_period_s: float = 0.01,
+        qpos_period_s: float = 0.01,
+        every: int = 1,
+        argv: Sequence[str] | None = None,
+    ) -> None:
         if not isinstance(every, int) or every < 1:
             raise ValueError(f"every must be a positive integer, got {every!r}")
         self.every = every
@@ -116,15 +130,19 @@ class McapLogger(RunObserver):
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         if not self._finished:
-            reason = ("interrupted" if exc_type in (None, KeyboardInterrupt)
-                      else f"{exc_type.__name__}: {exc}")
+            reason = (
+                "interrupted"
+                if exc_type in (None, KeyboardInterrupt)
+                else f"{exc_type.__name__}: {exc}"
+            )
             self.close(reason=reason)
         return False
 
     # -- RunObserver -------------------------------------------------------------------------
     def start(self, sim: Any) -> None:
-        mc = self._mc = _JsonMcap(self.out, chunk_size=self.chunk_size,
-                                  compression=self.compression)
+        mc = self._mc = _JsonMcap(
+            self.out, chunk_size=self.chunk_size, compression=self.compression
+        )
         sc = sim.scenario
         cfg = sc.config
         self.wheels = tuple(sim.wheels)
@@ -144,7 +162,8 @@ class McapLogger(RunObserver):
         holes = (_HOLE,) * 9
         self._tf_tmpl = _json_template(self._transform(self._tf_frames[0], holes))
         self._tfw_tmpl = _json_template(
-            {"transforms": [self._transform(f, holes) for f in self._tf_frames[1:]]})
+            {"transforms": [self._transform(f, holes) for f in self._tf_frames[1:]]}
+        )
         self._qpos_templates: dict[int, str | None] = {}
         # metadata and attachments first: the log alone is enough to rerun it
         mfile = model_file(sc)
@@ -152,30 +171,45 @@ class McapLogger(RunObserver):
         ctrl = cfg["controller"]
         coordinator = sim.coordinator
         run_meta = {
-            "format_version": FORMAT_VERSION, "scenario": sc.name, "source": sc.source,
-            "seed": str(cfg["sim"]["seed"]), "controller": ctrl["name"],
+            "format_version": FORMAT_VERSION,
+            "scenario": sc.name,
+            "source": sc.source,
+            "seed": str(cfg["sim"]["seed"]),
+            "controller": ctrl["name"],
             "controller_params": json.dumps(ctrl["params"], sort_keys=True),
-            "vehicle_model": cfg["vehicle"]["model"], "model_file": mfile.name,
+            "vehicle_model": cfg["vehicle"]["model"],
+            "model_file": mfile.name,
             "model_sha256": hashlib.sha256(model_xml).hexdigest(),
-            "wheels": json.dumps(list(self.wheels)), "physics_dt_s": repr(self._dt),
+            "wheels": json.dumps(list(self.wheels)),
+            "physics_dt_s": repr(self._dt),
             "log_period_s": repr(float(cfg["sim"]["log_period_s"])),
-            "tf_period_s": repr(self.tf_period_s), "row_stride": str(self.every),
+            "tf_period_s": repr(self.tf_period_s),
+            "row_stride": str(self.every),
             "qpos_period_s": repr(self.qpos_period_s),
             "control_path": type(sim.control).__name__,
             "controller_classes": json.dumps([type(c).__name__ for c in sim.controllers]),
             "coordinator": type(coordinator).__name__ if coordinator is not None else "",
-            "created_utc": datetime.datetime.now(datetime.UTC).isoformat(
-                timespec="seconds"),
+            "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "argv": json.dumps(self.argv if self.argv is not None else sys.argv),
         }
         mc.writer.add_metadata("abs_mj.run", run_meta)
         mc.writer.add_metadata("abs_mj.versions", software_versions())
         scenario_json = json.dumps(_clean(sc.to_mapping()), indent=1, sort_keys=True).encode()
-        mc.writer.add_attachment(create_time=0, log_time=0, name="scenario.json",
-                                 media_type="application/json", data=scenario_json)
+        mc.writer.add_attachment(
+            create_time=0,
+            log_time=0,
+            name="scenario.json",
+            media_type="application/json",
+            data=scenario_json,
+        )
         if model_xml:
-            mc.writer.add_attachment(create_time=0, log_time=0, name="model.xml",
-                                     media_type="application/xml", data=model_xml)
+            mc.writer.add_attachment(
+                create_time=0,
+                log_time=0,
+                name="model.xml",
+                media_type="application/xml",
+                data=model_xml,
+            )
         w = self.wheels
         self._c_vehicle = mc.channel("/vehicle", "abs_mj.VehicleState", vehicle_schema())
         self._c_wheels = mc.channel("/wheels", "abs_mj.WheelStates", wheels_schema(w))
@@ -185,13 +219,15 @@ class McapLogger(RunObserver):
         self._c_control = mc.channel("/controller", "abs_mj.ControlStep", control_schema(w))
         self._c_events = mc.channel("/events", "abs_mj.Event", EVENT)
         self._c_log = mc.channel("/log", "foxglove.Log", LOG)
-        self._c_qpos = mc.channel("/qpos", "abs_mj.QPos", QPOS,
-                                  metadata={"nq": str(sim.model.nq)})
+        self._c_qpos = mc.channel("/qpos", "abs_mj.QPos", QPOS, metadata={"nq": str(sim.model.nq)})
         self._c_internals: int | None = None
         names = [n for n, _ in MEASUREMENT_FIELDS if n != "wheel"]
         # a WheelMeasurement's logged fields as a tuple, in one call
-        self._measurement_values = (operator.attrgetter(*names) if len(names) > 1
-                                    else lambda m: tuple(getattr(m, n) for n in names))
+        self._measurement_values = (
+            operator.attrgetter(*names)
+            if len(names) > 1
+            else lambda m: tuple(getattr(m, n) for n in names)
+        )
         self._control_templates: dict[tuple, str | None] = {}
         self._internals_plans: dict[tuple[str, ...], tuple[str | None, Callable]] = {}
         self._c_can: int | None = None
@@ -224,13 +260,26 @@ class McapLogger(RunObserver):
         per = dict.fromkeys(self._wheel_keys, _HOLE)
         self._whl_tmpl = _json_template({"t_s": _HOLE, **{w: per for w in self.wheels}})
         self._scalars = [recorder.s[k] for k in scal]
-        self._cols = [recorder.w[k] for k in ("omega_radps", "wheel_speed_mps", "radius_m",
-                                              "slip_y", "fx_n", "fy_n", "fz_n", "pressure_pa",
-                                              "torque_nm", "surface")]
+        self._cols = [
+            recorder.w[k]
+            for k in (
+                "omega_radps",
+                "wheel_speed_mps",
+                "radius_m",
+                "slip_y",
+                "fx_n",
+                "fy_n",
+                "fz_n",
+                "pressure_pa",
+                "torque_nm",
+                "surface",
+            )
+        ]
         self._rows_ready = True
 
-    def _put(self, cid: int, ns: int, template: str | None, values: tuple,
-             obj: Callable[[], Any]) -> None:
+    def _put(
+        self, cid: int, ns: int, template: str | None, values: tuple, obj: Callable[[], Any]
+    ) -> None:
         """One message from its template, or obj() through dumps where the template cannot
         write it."""
         text = _fill(template, values) if template is not None else None
@@ -252,9 +301,13 @@ class McapLogger(RunObserver):
         if locks != self._locked:
             for j, name in enumerate(self.wheels):
                 if locks[j] != self._locked[j]:
-                    self._write_event(t, "lock_start" if locks[j] else "lock_end",
-                                      f"slip {slip_row[j]:.3f} at {speed * 3.6:.1f} km/h",
-                                      wheel=name, derived=True)
+                    self._write_event(
+                        t,
+                        "lock_start" if locks[j] else "lock_end",
+                        f"slip {slip_row[j]:.3f} at {speed * 3.6:.1f} km/h",
+                        wheel=name,
+                        derived=True,
+                    )
             self._locked = locks
         if i % self.every:
             return
@@ -269,20 +322,35 @@ class McapLogger(RunObserver):
         vals.append(a[3] * xm[1] + a[4] * xm[4] + a[5] * xm[7])
         vals.append(float(sim.brakes.master_pressure_pa))
         vt = tuple(vals)
-        self._put(self._c_vehicle, t_ns, self._veh_tmpl, vt,
-                  lambda: dict(zip(self._veh_keys, vt)))
+        self._put(self._c_vehicle, t_ns, self._veh_tmpl, vt, lambda: dict(zip(self._veh_keys, vt)))
         sx = slip_row  # read for the lock flags above
-        omega, wspd, radius, sy, fx, fy, fz, pres, torq, surf = [c_[i].tolist()
-                                                                for c_ in self._cols]
+        omega, wspd, radius, sy, fx, fy, fz, pres, torq, surf = [
+            c_[i].tolist() for c_ in self._cols
+        ]
         mu = recorder.row("mu_used", i).tolist()  # a column the recorder fills at the run's end
         extra = [recorder.row(k, i).tolist() for k in self._extra]
         valve = list(map(int, sim.brakes.valve_mode))  # one pass over the (native) view
         wvals: list[Any] = [t]
         atan = math.atan
         for j in range(len(self.wheels)):
-            wvals += (omega[j], omega[j] * radius[j], wspd[j], radius[j], sx[j], sy[j],
-                      atan(sy[j]), mu[j], fx[j], fy[j], fz[j], pres[j], torq[j], valve[j],
-                      int(locks[j]), int(surf[j]))
+            wvals += (
+                omega[j],
+                omega[j] * radius[j],
+                wspd[j],
+                radius[j],
+                sx[j],
+                sy[j],
+                atan(sy[j]),
+                mu[j],
+                fx[j],
+                fy[j],
+                fz[j],
+                pres[j],
+                torq[j],
+                valve[j],
+                int(locks[j]),
+                int(surf[j]),
+            )
             if extra:
                 wvals += [e[j] for e in extra]
         wt = tuple(wvals)
@@ -304,27 +372,44 @@ class McapLogger(RunObserver):
         """/tf (world -> chassis) and /tf/wheels (world -> wheel_fl, ...) at one instant."""
         sec, nsec = divmod(t_ns, 1_000_000_000)
         # (sec, nsec, x, y, z, qx, qy, qz, qw) of the chassis, then of each wheel
-        rows = [(sec, nsec, p[0], p[1], p[2], q[1], q[2], q[3], q[0])
-                for p, q in zip(d.xpos[self._tf_bodies].tolist(),
-                                d.xquat[self._tf_bodies].tolist())]
-        self._put(self._c_tf, t_ns, self._tf_tmpl, rows[0],
-                  lambda: self._transform(self._tf_frames[0], rows[0]))
-        self._put(self._c_tfw, t_ns, self._tfw_tmpl, tuple(v for r in rows[1:] for v in r),
-                  lambda: {"transforms": [self._transform(f, r)
-                                          for f, r in zip(self._tf_frames[1:], rows[1:])]})
+        rows = [
+            (sec, nsec, p[0], p[1], p[2], q[1], q[2], q[3], q[0])
+            for p, q in zip(d.xpos[self._tf_bodies].tolist(), d.xquat[self._tf_bodies].tolist())
+        ]
+        self._put(
+            self._c_tf,
+            t_ns,
+            self._tf_tmpl,
+            rows[0],
+            lambda: self._transform(self._tf_frames[0], rows[0]),
+        )
+        self._put(
+            self._c_tfw,
+            t_ns,
+            self._tfw_tmpl,
+            tuple(v for r in rows[1:] for v in r),
+            lambda: {
+                "transforms": [self._transform(f, r) for f, r in zip(self._tf_frames[1:], rows[1:])]
+            },
+        )
 
     def _write_qpos(self, t: float, t_ns: int, qpos: list[float]) -> None:
         template = self._qpos_templates.get(len(qpos), False)
         if template is False:
             template = self._qpos_templates[len(qpos)] = _json_template(
-                {"t_s": _HOLE, "qpos": [_HOLE] * len(qpos)})
+                {"t_s": _HOLE, "qpos": [_HOLE] * len(qpos)}
+            )
         self._put(self._c_qpos, t_ns, template, (t, *qpos), lambda: {"t_s": t, "qpos": qpos})
 
     @staticmethod
     def _transform(frame: str, row: tuple) -> dict[str, Any]:
-        return {"timestamp": {"sec": row[0], "nsec": row[1]}, "parent_frame_id": "world",
-                "child_frame_id": frame, "translation": {"x": row[2], "y": row[3], "z": row[4]},
-                "rotation": {"x": row[5], "y": row[6], "z": row[7], "w": row[8]}}
+        return {
+            "timestamp": {"sec": row[0], "nsec": row[1]},
+            "parent_frame_id": "world",
+            "child_frame_id": frame,
+            "translation": {"x": row[2], "y": row[3], "z": row[4]},
+            "rotation": {"x": row[5], "y": row[6], "z": row[7], "w": row[8]},
+        }
 
     def _poll_path_events(self, sim: Any) -> None:
         """Faults, fallbacks and degradations in the control path's ``event_lists()`` (mappings
@@ -334,21 +419,27 @@ class McapLogger(RunObserver):
             if id(ev) != self._seen_path_lists.get(k):  # a new list (the path was reset)
                 self._seen_path_lists[k] = id(ev)
                 seen = 0
-            for e in (ev[seen:] if len(ev) > seen else ()):  # mostly nothing new: no copy then
+            for e in ev[seen:] if len(ev) > seen else ():  # mostly nothing new: no copy then
                 if not isinstance(e, Mapping):
                     continue
                 what = e.get("fault") or ""
-                detail = (f"{e.get('node', '')}: {what}"
-                          + (f" ({e['detail']})" if e.get("detail") else ""))
-                self._write_event(float(e.get("t_s", self._last_t)), str(e.get("kind", "event")),
-                                  detail, wheel=str(e.get("wheel") or ""), derived=True)
+                detail = f"{e.get('node', '')}: {what}" + (
+                    f" ({e['detail']})" if e.get("detail") else ""
+                )
+                self._write_event(
+                    float(e.get("t_s", self._last_t)),
+                    str(e.get("kind", "event")),
+                    detail,
+                    wheel=str(e.get("wheel") or ""),
+                    derived=True,
+                )
             self._seen_path_events[k] = len(ev)
 
     def _wheels_obj(self, wt: tuple) -> dict[str, Any]:
         out: dict[str, Any] = {"t_s": wt[0]}
         k = len(self._wheel_keys)
         for j, w in enumerate(self.wheels):
-            out[w] = dict(zip(self._wheel_keys, wt[1 + j * k: 1 + (j + 1) * k]))
+            out[w] = dict(zip(self._wheel_keys, wt[1 + j * k : 1 + (j + 1) * k]))
         return out
 
     def event(self, sim: Any, t_s: float, name: str, detail: str) -> None:
@@ -362,19 +453,29 @@ class McapLogger(RunObserver):
         mc = self._mc
         t_ns = ns(max(self._last_t, max((e[0] for e in result.events), default=0.0)))
         metrics = {k: v for k, v in result.metrics.items()}
-        body = {"metrics": metrics, "energy_j": dict(result.energy_j), "error": result.error,
-                "events": [{"t_s": t, "name": n, "detail": d} for t, n, d in result.events],
-                "static_loads_n": list(result.static_loads_n),
-                "total_mass_kg": result.total_mass_kg}
+        body = {
+            "metrics": metrics,
+            "energy_j": dict(result.energy_j),
+            "error": result.error,
+            "events": [{"t_s": t, "name": n, "detail": d} for t, n, d in result.events],
+            "static_loads_n": list(result.static_loads_n),
+            "total_mass_kg": result.total_mass_kg,
+        }
         # registered now, with a schema that declares every field the metrics have
         body = _clean(body)
         schema = schema_of(body, title="abs_mj.RunMetrics")
         schema["description"] = METRICS["description"]
         mc.write(mc.channel("/metrics", "abs_mj.RunMetrics", schema), t_ns, body)
-        mc.writer.add_metadata("abs_mj.result", {
-            "complete": "true", "error": result.error or "", "metrics": dumps(metrics).decode(),
-            "energy_j": dumps(dict(result.energy_j)).decode(),
-            "messages": str(self.messages + 1)})
+        mc.writer.add_metadata(
+            "abs_mj.result",
+            {
+                "complete": "true",
+                "error": result.error or "",
+                "metrics": dumps(metrics).decode(),
+                "energy_j": dumps(dict(result.energy_j)).decode(),
+                "messages": str(self.messages + 1),
+            },
+        )
         self._close()
 
     # -- interruption ------------------------------------------------------------------------
@@ -385,8 +486,10 @@ class McapLogger(RunObserver):
             return
         if reason:
             self._write_event(self._last_t, "interrupted", reason)
-            self._mc.writer.add_metadata("abs_mj.result", {"complete": "false", "error": reason,
-                                                           "messages": str(self.messages)})
+            self._mc.writer.add_metadata(
+                "abs_mj.result",
+                {"complete": "false", "error": reason, "messages": str(self.messages)},
+            )
         self._close()
 
     def _close(self) -> None:
@@ -399,27 +502,47 @@ class McapLogger(RunObserver):
         self.bytes_written = mc.stream.tell() if hasattr(mc.stream, "tell") else 0
 
     # -- taps --------------------------------------------------------------------------------
-    def _write_event(self, t_s: float, name: str, detail: str, *, wheel: str = "",
-                     derived: bool = False) -> None:
+    def _write_event(
+        self, t_s: float, name: str, detail: str, *, wheel: str = "", derived: bool = False
+    ) -> None:
         t_ns = ns(t_s)
         mc = self._mc
-        mc.write(self._c_events, t_ns, {"t_s": t_s, "name": name, "detail": detail,
-                                        "wheel": wheel, "derived": derived})
+        mc.write(
+            self._c_events,
+            t_ns,
+            {"t_s": t_s, "name": name, "detail": detail, "wheel": wheel, "derived": derived},
+        )
         low = name.lower()
         if "error" in low or "fault" in low:
             level = "error"
-        elif ("fallback" in low or "degraded" in low or "interrupt" in low or low == "max_time"
-              or low == "lock_start"):
+        elif (
+            "fallback" in low
+            or "degraded" in low
+            or "interrupt" in low
+            or low == "max_time"
+            or low == "lock_start"
+        ):
             level = "warning"
         else:
             level = "info"
         text = f"{name} {wheel}".strip() + (f": {detail}" if detail else "")
-        mc.write(self._c_log, t_ns, {"timestamp": stamp(t_ns), "level": LOG_LEVELS[level],
-                                     "message": text, "name": "abs_mj", "file": "", "line": 0})
+        mc.write(
+            self._c_log,
+            t_ns,
+            {
+                "timestamp": stamp(t_ns),
+                "level": LOG_LEVELS[level],
+                "message": text,
+                "name": "abs_mj",
+                "file": "",
+                "line": 0,
+            },
+        )
         self.messages += 2
 
-    def _on_control_step(self, t_s: float, measurements: Sequence[Any], commands: Sequence[Any],
-                         due: Sequence[bool]) -> None:
+    def _on_control_step(
+        self, t_s: float, measurements: Sequence[Any], commands: Sequence[Any], due: Sequence[bool]
+    ) -> None:
         t_ns = ns(t_s)
         # the message's shape (wheel key, command kind, measured) and its leaves, for its template
         shape = []
@@ -440,16 +563,23 @@ class McapLogger(RunObserver):
         if template is False:
             template = self._control_templates[key] = self._control_template(key)
         mc = self._mc
-        self._put(self._c_control, t_ns, template, tuple(values),
-                  lambda: self._control_message(t_s, measurements, commands, due))
+        self._put(
+            self._c_control,
+            t_ns,
+            template,
+            tuple(values),
+            lambda: self._control_message(t_s, measurements, commands, due),
+        )
         self.messages += 1
         flat = self._internals()
         if flat:
             if self._c_internals is None:
                 nested = {"t_s": t_s, **self._nest(flat)}
                 self._c_internals = mc.channel(
-                    "/controller/internals", "abs_mj.ControllerInternals",
-                    schema_of(nested, title="abs_mj.ControllerInternals"))
+                    "/controller/internals",
+                    "abs_mj.ControllerInternals",
+                    schema_of(nested, title="abs_mj.ControllerInternals"),
+                )
                 mc.write(self._c_internals, t_ns, nested)
             else:
                 keys = tuple(flat)
@@ -457,12 +587,18 @@ class McapLogger(RunObserver):
                 if plan is None:
                     plan = self._internals_plans[keys] = self._internals_plan(keys)
                 template, leaves = plan
-                self._put(self._c_internals, t_ns, template, (t_s, *leaves(flat)),
-                          lambda: {"t_s": t_s, **self._nest(flat)})
+                self._put(
+                    self._c_internals,
+                    t_ns,
+                    template,
+                    (t_s, *leaves(flat)),
+                    lambda: {"t_s": t_s, **self._nest(flat)},
+                )
             self.messages += 1
 
-    def _control_message(self, t_s: float, measurements: Sequence[Any], commands: Sequence[Any],
-                         due: Sequence[bool]) -> dict[str, Any]:
+    def _control_message(
+        self, t_s: float, measurements: Sequence[Any], commands: Sequence[Any], due: Sequence[bool]
+    ) -> dict[str, Any]:
         """The /controller message as a mapping (the reference its templates reproduce)."""
         msg: dict[str, Any] = {"t_s": t_s}
         for w, m, c, u in zip(self.wheels, measurements, commands, due):
@@ -487,16 +623,22 @@ class McapLogger(RunObserver):
         n_values = 1
         for key, kind, measured in shape:
             row = dict.fromkeys(fields, _HOLE) if measured else {}
-            row.update(stepped=_HOLE, due=_HOLE, command=COMMAND_KINDS[kind], command_kind=kind,
-                       command_value=_HOLE)
+            row.update(
+                stepped=_HOLE,
+                due=_HOLE,
+                command=COMMAND_KINDS[kind],
+                command_kind=kind,
+                command_value=_HOLE,
+            )
             msg[key] = row
             n_values += (len(fields) if measured else 0) + 3
         if _count_holes(msg) != n_values:  # keys merged (two wheels with one key, or "t_s")
             return None
         return _json_template(msg)
 
-    def _internals_plan(self, keys: tuple[str, ...]
-                        ) -> tuple[str | None, Callable[[Mapping[str, Any]], tuple]]:
+    def _internals_plan(
+        self, keys: tuple[str, ...]
+    ) -> tuple[str | None, Callable[[Mapping[str, Any]], tuple]]:
         """(template, leaves) for /controller/internals messages whose flat keys are ``keys``:
         leaves(flat) lists the values in the order of the nested message's leaves."""
         order: list[str] = []
@@ -509,8 +651,11 @@ class McapLogger(RunObserver):
                     order.append(v)
 
         walk(self._nest({k: k for k in keys}))  # the nested message with each leaf's flat key
-        leaves = (operator.itemgetter(*order) if len(order) > 1
-                  else (lambda flat: tuple(flat[k] for k in order)))
+        leaves = (
+            operator.itemgetter(*order)
+            if len(order) > 1
+            else (lambda flat: tuple(flat[k] for k in order))
+        )
         if "t_s" in keys or not order:  # the nested message's own t_s would replace the step's
             return None, leaves
         return _json_template({"t_s": _HOLE, **self._nest(dict.fromkeys(keys, _HOLE))}), leaves
@@ -532,9 +677,18 @@ class McapLogger(RunObserver):
     def _frame_template(self, direction: str, extended: bool) -> str | None:
         """Template of /can messages of one direction and id kind: its leaves t_s,
         arbitration_id, dlc, then the data bytes and the data's hex as JSON text."""
-        return _json_template({"t_s": _HOLE, "arbitration_id": _HOLE, "is_extended_id": extended,
-                               "dlc": _HOLE, "data": [_RAW], "data_hex": _RAW,
-                               "direction": direction, "channel": "sim"})
+        return _json_template(
+            {
+                "t_s": _HOLE,
+                "arbitration_id": _HOLE,
+                "is_extended_id": extended,
+                "dlc": _HOLE,
+                "data": [_RAW],
+                "data_hex": _RAW,
+                "direction": direction,
+                "channel": "sim",
+            }
+        )
 
     def _on_frame(self, t_s: float, arbitration_id: int, data: bytes, direction: str) -> None:
         data = bytes(data)
@@ -547,17 +701,42 @@ class McapLogger(RunObserver):
         if template is False:
             template = self._frame_templates[key] = self._frame_template(direction, extended)
         if not math.isfinite(t_s):  # a frame without a usable time stamp: at time 0, t_s null
-            self._mc.write(self._c_can, 0, {"t_s": None, "arbitration_id": ident, "dlc": len(data),
-                                            "data": list(data), "data_hex": data.hex(),
-                                            "direction": direction, "channel": "sim"})
+            self._mc.write(
+                self._c_can,
+                0,
+                {
+                    "t_s": None,
+                    "arbitration_id": ident,
+                    "dlc": len(data),
+                    "data": list(data),
+                    "data_hex": data.hex(),
+                    "direction": direction,
+                    "channel": "sim",
+                },
+            )
         elif template is None:
-            self._mc.write(self._c_can, ns(t_s), {
-                "t_s": t_s, "arbitration_id": ident, "is_extended_id": extended, "dlc": len(data),
-                "data": list(data), "data_hex": data.hex(), "direction": direction,
-                "channel": "sim"})
+            self._mc.write(
+                self._c_can,
+                ns(t_s),
+                {
+                    "t_s": t_s,
+                    "arbitration_id": ident,
+                    "is_extended_id": extended,
+                    "dlc": len(data),
+                    "data": list(data),
+                    "data_hex": data.hex(),
+                    "direction": direction,
+                    "channel": "sim",
+                },
+            )
         else:  # the values are finite numbers and JSON text: no check needed after filling
-            text = template % (t_s, ident, len(data), ",".join(map(_BYTE_TEXT.__getitem__, data)),
-                               f'"{data.hex()}"')
+            text = template % (
+                t_s,
+                ident,
+                len(data),
+                ",".join(map(_BYTE_TEXT.__getitem__, data)),
+                f'"{data.hex()}"',
+            )
             self._mc.write_raw(self._c_can, ns(t_s), text.encode())
         self.messages += 1
 
@@ -580,26 +759,58 @@ class McapLogger(RunObserver):
             typ = int(m.geom_type[g])
             size = m.geom_size[g]
             pose = _pose(m.geom_pos[g], m.geom_quat[g])
-            color = {"r": float(rgba[0]), "g": float(rgba[1]), "b": float(rgba[2]),
-                     "a": float(rgba[3])}
-            ent = entities.setdefault(frame, {
-                "timestamp": t0, "frame_id": frame, "id": frame, "lifetime": {"sec": 0, "nsec": 0},
-                "frame_locked": frame != "world", "metadata": [], "cubes": [], "cylinders": [],
-                "spheres": []})
+            color = {
+                "r": float(rgba[0]),
+                "g": float(rgba[1]),
+                "b": float(rgba[2]),
+                "a": float(rgba[3]),
+            }
+            ent = entities.setdefault(
+                frame,
+                {
+                    "timestamp": t0,
+                    "frame_id": frame,
+                    "id": frame,
+                    "lifetime": {"sec": 0, "nsec": 0},
+                    "frame_locked": frame != "world",
+                    "metadata": [],
+                    "cubes": [],
+                    "cylinders": [],
+                    "spheres": [],
+                },
+            )
             if typ == _GEOM_BOX:
-                ent["cubes"].append({"pose": pose, "size": {"x": 2 * float(size[0]),
-                                                            "y": 2 * float(size[1]),
-                                                            "z": 2 * float(size[2])},
-                                     "color": color})
+                ent["cubes"].append(
+                    {
+                        "pose": pose,
+                        "size": {
+                            "x": 2 * float(size[0]),
+                            "y": 2 * float(size[1]),
+                            "z": 2 * float(size[2]),
+                        },
+                        "color": color,
+                    }
+                )
             elif typ in (_GEOM_CYL, _GEOM_CAPSULE):
                 r, h = float(size[0]), float(size[1])
                 if typ == _GEOM_CAPSULE:
                     h += r
-                ent["cylinders"].append({"pose": pose, "size": {"x": 2 * r, "y": 2 * r, "z": 2 * h},
-                                         "bottom_scale": 1.0, "top_scale": 1.0, "color": color})
+                ent["cylinders"].append(
+                    {
+                        "pose": pose,
+                        "size": {"x": 2 * r, "y": 2 * r, "z": 2 * h},
+                        "bottom_scale": 1.0,
+                        "top_scale": 1.0,
+                        "color": color,
+                    }
+                )
             elif typ in (_GEOM_SPHERE, _GEOM_ELLIPSOID):
                 sz = [float(size[0])] * 3 if typ == _GEOM_SPHERE else [float(v) for v in size]
-                ent["spheres"].append({"pose": pose,
-                                       "size": {"x": 2 * sz[0], "y": 2 * sz[1], "z": 2 * sz[2]},
-                                       "color": color})
+                ent["spheres"].append(
+                    {
+                        "pose": pose,
+                        "size": {"x": 2 * sz[0], "y": 2 * sz[1], "z": 2 * sz[2]},
+                        "color": color,
+                    }
+                )
         return {"deletions": [], "entities": list(entities.values())}

@@ -95,15 +95,18 @@ class RunLog:
         return not self.complete
 
     def time_range_s(self) -> tuple[float, float] | None:
-        times = ([t for v in self.messages.values() for t, _ in v[:1]]
-                 + [v[-1][0] for v in self.messages.values() if v])
+        times = [t for v in self.messages.values() for t, _ in v[:1]] + [
+            v[-1][0] for v in self.messages.values() if v
+        ]
         return (min(times) / 1e9, max(times) / 1e9) if times else None
 
     def describe(self) -> str:
         rng = self.time_range_s()
         span = f", sim time {rng[0]:.3f}..{rng[1]:.3f} s" if rng else ""
-        parts = [f"{self.chunks} complete chunk(s), {self.n_messages} messages on "
-                 f"{len(self.messages)} topic(s){span}"]
+        parts = [
+            f"{self.chunks} complete chunk(s), {self.n_messages} messages on "
+            f"{len(self.messages)} topic(s){span}"
+        ]
         parts.append(f"metadata {sorted(self.metadata) or 'none'}")
         parts.append(f"attachments {sorted(self.attachments) or 'none'}")
         parts.append("metrics: " + ("yes" if self.metrics is not None else "missing"))
@@ -127,13 +130,15 @@ class RunLog:
 
     def scenario_mapping(self) -> dict[str, Any]:
         if "scenario.json" not in self.attachments:
-            raise LogFileError(self.path, "no scenario.json attachment: this log cannot be rerun",
-                               self)
+            raise LogFileError(
+                self.path, "no scenario.json attachment: this log cannot be rerun", self
+            )
         return json.loads(self.attachments["scenario.json"])
 
     def scenario(self) -> Any:
         """The run's scenario rebuilt from the stored mapping (validated again)."""
         from abs_mj.scenario import Scenario
+
         return Scenario.from_mapping(self.scenario_mapping(), source=f"{self.path}: scenario.json")
 
     def topic(self, name: str) -> list[Any]:
@@ -167,8 +172,10 @@ class RunLog:
 
     def qpos(self) -> tuple[np.ndarray, np.ndarray]:
         rows = self.topic("/qpos")
-        return (np.array([r["t_s"] for r in rows]),
-                np.array([r["qpos"] for r in rows], dtype=float).reshape(len(rows), -1))
+        return (
+            np.array([r["t_s"] for r in rows]),
+            np.array([r["qpos"] for r in rows], dtype=float).reshape(len(rows), -1),
+        )
 
     @property
     def signals(self) -> dict[str, np.ndarray]:
@@ -186,8 +193,9 @@ class RunLog:
             wheels = self.wheels
             if whl and wheels:
                 for k in whl[0][wheels[0]]:
-                    out[k] = np.array([[_f(r[w].get(k)) for w in wheels] for r in whl[:n]],
-                                      dtype=float).reshape(n, len(wheels))
+                    out[k] = np.array(
+                        [[_f(r[w].get(k)) for w in wheels] for r in whl[:n]], dtype=float
+                    ).reshape(n, len(wheels))
             self._signals = out
         return self._signals
 
@@ -196,8 +204,12 @@ def _f(v: Any) -> float:
     return math.nan if v is None else float(v)
 
 
-def read_run(path: str | os.PathLike | IO[bytes], *, allow_truncated: bool = False,
-             topics: Sequence[str] | None = None) -> RunLog:
+def read_run(
+    path: str | os.PathLike | IO[bytes],
+    *,
+    allow_truncated: bool = False,
+    topics: Sequence[str] | None = None,
+) -> RunLog:
     """Read an MCAP run log sequentially (it needs no summary, so a truncated file reads too).
 
     Raises :class:`TruncatedLogError` when the file ends early and :class:`CorruptLogError` when it
@@ -216,8 +228,9 @@ def read_run(path: str | os.PathLike | IO[bytes], *, allow_truncated: bool = Fal
     else:
         f, name, own = path, getattr(path, "name", "<stream>"), False
     try:
-        return _read(f, name, allow_truncated=allow_truncated,
-                     topics=set(topics) if topics else None)
+        return _read(
+            f, name, allow_truncated=allow_truncated, topics=set(topics) if topics else None
+        )
     finally:
         if own:
             f.close()
@@ -233,8 +246,9 @@ def _chunk_records(chunk: Chunk) -> list[tuple[int, Any]]:
         opcode = stream.read1()
         n = stream.read8()
         if stream.count + n > length:
-            raise ValueError(f"record of {n} bytes at offset {off} runs past the chunk's end "
-                             f"({length} bytes)")
+            raise ValueError(
+                f"record of {n} bytes at offset {off} runs past the chunk's end ({length} bytes)"
+            )
         if opcode == Opcode.MESSAGE:
             out.append((off, Message.read(stream, n)))
         elif opcode == Opcode.CHANNEL:
@@ -259,8 +273,13 @@ def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | 
         what = "empty file" if size == 0 else f"only {size} bytes"
         raise CorruptLogError(name, f"{what}: not an MCAP file")
     src = _StrictReader(f)
-    reader = StreamReader(src, skip_magic=False, emit_chunks=True, validate_crcs=True,
-                          record_size_limit=max(size, 1024))
+    reader = StreamReader(
+        src,
+        skip_magic=False,
+        emit_chunks=True,
+        validate_crcs=True,
+        record_size_limit=max(size, 1024),
+    )
     channels: dict[int, Channel] = {}
     schemas: dict[int, Schema] = {}
     problems: list[str] = []
@@ -321,20 +340,24 @@ def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | 
                     corrupt = True
                     index = {}
                     for k, v in log.messages.items():  # drop what the bad chunk had added
-                        del v[before.get(k, 0):]
-                        del log.sequence.setdefault(k, [])[before.get(k, 0):]
-                    problems.append(f"chunk at byte {chunk_at} ({rec.message_start_time / 1e9:.3f}"
-                                    f"..{rec.message_end_time / 1e9:.3f} s) is damaged and was "
-                                    f"skipped: {type(exc).__name__}: {exc}")
+                        del v[before.get(k, 0) :]
+                        del log.sequence.setdefault(k, [])[before.get(k, 0) :]
+                    problems.append(
+                        f"chunk at byte {chunk_at} ({rec.message_start_time / 1e9:.3f}"
+                        f"..{rec.message_end_time / 1e9:.3f} s) is damaged and was "
+                        f"skipped: {type(exc).__name__}: {exc}"
+                    )
                 else:
                     log.chunks += 1
             elif isinstance(rec, MessageIndex):
                 want = sorted(index.get(rec.channel_id, []))
                 if index and sorted(rec.records) != want:
                     corrupt = True
-                    problems.append(f"the message index of channel {rec.channel_id} after the "
-                                    f"chunk at byte {chunk_at} does not match the chunk's messages "
-                                    f"(damaged index; the messages themselves are intact)")
+                    problems.append(
+                        f"the message index of channel {rec.channel_id} after the "
+                        f"chunk at byte {chunk_at} does not match the chunk's messages "
+                        f"(damaged index; the messages themselves are intact)"
+                    )
             else:
                 if isinstance(rec, Footer):
                     footer = rec
@@ -345,15 +368,20 @@ def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | 
     except _ShortRead as exc:
         if exc.got == 0 and exc.pos == last_good:
             if saw_data_end:
-                problems.append(f"file ends at byte {exc.pos} inside the summary section "
-                                f"(no footer)")
+                problems.append(
+                    f"file ends at byte {exc.pos} inside the summary section (no footer)"
+                )
             else:
-                problems.append(f"file ends at byte {exc.pos} after the last complete record, "
-                                f"without Data End and Footer: the writer was never finished "
-                                f"(crash, kill or copy cut short)")
+                problems.append(
+                    f"file ends at byte {exc.pos} after the last complete record, "
+                    f"without Data End and Footer: the writer was never finished "
+                    f"(crash, kill or copy cut short)"
+                )
         else:
-            problems.append(f"file ends at byte {size} inside a record that starts at byte "
-                            f"{last_good} (truncated: crash, kill or copy cut short)")
+            problems.append(
+                f"file ends at byte {size} inside a record that starts at byte "
+                f"{last_good} (truncated: crash, kill or copy cut short)"
+            )
     except (McapError, ValueError, struct_error) as exc:
         corrupt = True
         problems.append(f"damaged data after byte {last_good}: {type(exc).__name__}: {exc}")
@@ -361,8 +389,10 @@ def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | 
         counts = {topic: len(v) for topic, v in log.messages.items()}
         if topics is None and stats.message_count != sum(counts.values()):
             corrupt = True
-            problems.append(f"the summary counts {stats.message_count} messages, the data "
-                            f"section holds {sum(counts.values())}")
+            problems.append(
+                f"the summary counts {stats.message_count} messages, the data "
+                f"section holds {sum(counts.values())}"
+            )
     if log.complete and log.header is None:
         corrupt = True
         problems.append("no header record")
@@ -376,9 +406,11 @@ def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | 
             summary = None
         if summary is not None and zlib.crc32(summary) != footer.summary_crc:
             corrupt = True
-            problems.append(f"the summary section (byte {footer.summary_start} on) fails its CRC: "
-                            f"the index a seeking reader (Foxglove) uses is damaged; the data "
-                            f"section read fine")
+            problems.append(
+                f"the summary section (byte {footer.summary_start} on) fails its CRC: "
+                f"the index a seeking reader (Foxglove) uses is damaged; the data "
+                f"section read fine"
+            )
     if problems:
         log.complete = log.complete and not corrupt
         log.corrupt = corrupt
@@ -387,5 +419,3 @@ def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | 
             cls = CorruptLogError if corrupt else TruncatedLogError
             raise cls(name, log.problem, log)
     return log
-
-

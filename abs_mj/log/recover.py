@@ -36,25 +36,33 @@ class Recovery:
 
     def text(self) -> str:
         lost = self.size - self.read_to
-        lines = [f"recovered {sum(self.messages.values())} messages on {len(self.messages)} topics, "
-                 f"{self.metadata} metadata and {self.attachments} attachment records from {self.source} "
-                 f"into {self.target}"]
+        lines = [
+            f"recovered {sum(self.messages.values())} messages on {len(self.messages)} topics, "
+            f"{self.metadata} metadata and {self.attachments} attachment records from {self.source} "
+            f"into {self.target}"
+        ]
         for topic, n in sorted(self.messages.items()):
             lines.append(f"  {topic:24s} {n} messages")
         if self.had_footer and not self.chunks_damaged:
             lines.append("nothing was lost: the file was complete")
         else:
             if lost:
-                lines.append(f"lost: the last {lost} of {self.size} bytes could not be read "
-                             f"({self.stopped_by or 'cut off'})")
+                lines.append(
+                    f"lost: the last {lost} of {self.size} bytes could not be read "
+                    f"({self.stopped_by or 'cut off'})"
+                )
             if self.chunks_damaged:
-                lines.append(f"lost: {self.chunks_damaged} damaged chunk(s) of "
-                             f"{self.chunks_damaged + self.chunks_kept} (CRC or compression errors)")
+                lines.append(
+                    f"lost: {self.chunks_damaged} damaged chunk(s) of "
+                    f"{self.chunks_damaged + self.chunks_kept} (CRC or compression errors)"
+                )
             if not self.had_footer:
                 lines.append("the summary and footer were missing and have been rebuilt")
         if "/metrics" not in self.messages:
-            lines.append("the run's result (/metrics) is not in the readable part: the run did not "
-                         "finish writing it")
+            lines.append(
+                "the run's result (/metrics) is not in the readable part: the run did not "
+                "finish writing it"
+            )
         return "\n".join(lines)
 
 
@@ -83,19 +91,23 @@ def recover(source: str | os.PathLike, target: str | os.PathLike) -> Recovery:
             if isinstance(record, Schema):
                 if record.id not in schema_ids:
                     schemas[record.id] = record
-                    schema_ids[record.id] = writer.register_schema(record.name, record.encoding, record.data)
+                    schema_ids[record.id] = writer.register_schema(
+                        record.name, record.encoding, record.data
+                    )
             elif isinstance(record, Channel):
                 if record.id not in channel_ids:
                     channels[record.id] = record
                     sid = schema_ids.get(record.schema_id, 0)
                     channel_ids[record.id] = writer.register_channel(
-                        record.topic, record.message_encoding, sid, dict(record.metadata))
+                        record.topic, record.message_encoding, sid, dict(record.metadata)
+                    )
             elif isinstance(record, Message):
                 cid = channel_ids.get(record.channel_id)
                 if cid is None:
                     return  # its channel record was lost: the message cannot be read
-                writer.add_message(cid, record.log_time, record.data, record.publish_time,
-                                   record.sequence)
+                writer.add_message(
+                    cid, record.log_time, record.data, record.publish_time, record.sequence
+                )
                 out.messages[channels[record.channel_id].topic] += 1
 
         reader = StreamReader(fh, emit_chunks=True, validate_crcs=True, skip_magic=False)
@@ -106,8 +118,11 @@ def recover(source: str | os.PathLike, target: str | os.PathLike) -> Recovery:
             except StopIteration:
                 break
             except Exception as exc:  # noqa: BLE001  (whatever stops the reader ends the readable part)
-                out.stopped_by = (f"{type(exc).__name__}: {exc}" if str(exc) else
-                                  f"{type(exc).__name__}: the file ends inside a record")[:200]
+                out.stopped_by = (
+                    f"{type(exc).__name__}: {exc}"
+                    if str(exc)
+                    else f"{type(exc).__name__}: the file ends inside a record"
+                )[:200]
                 break
             out.read_to = fh.tell()
             if isinstance(record, Header):
@@ -133,8 +148,9 @@ def recover(source: str | os.PathLike, target: str | os.PathLike) -> Recovery:
                 out.metadata += 1
             elif isinstance(record, Attachment):
                 start()
-                writer.add_attachment(record.create_time, record.log_time, record.name,
-                                      record.media_type, record.data)
+                writer.add_attachment(
+                    record.create_time, record.log_time, record.name, record.media_type, record.data
+                )
                 out.attachments += 1
         if not started:
             target_fh.close()

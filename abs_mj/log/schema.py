@@ -17,8 +17,13 @@ STR = {"type": "string"}
 BOOL = {"type": "boolean"}
 
 
-def _obj(props: Mapping[str, Any], *, title: str | None = None, description: str | None = None,
-         required: Sequence[str] | None = None) -> dict[str, Any]:
+def _obj(
+    props: Mapping[str, Any],
+    *,
+    title: str | None = None,
+    description: str | None = None,
+    required: Sequence[str] | None = None,
+) -> dict[str, Any]:
     out: dict[str, Any] = {"type": "object", "properties": dict(props)}
     if title:
         out["title"] = title
@@ -38,68 +43,146 @@ _NSEC = {"type": "integer", "minimum": 0, "maximum": 999999999}
 TIME = _obj({"sec": {"type": "integer", "minimum": 0}, "nsec": _NSEC}, title="time")
 DURATION = _obj({"sec": INT, "nsec": _NSEC}, title="duration")
 VECTOR3 = _obj({"x": NUM, "y": NUM, "z": NUM}, title="foxglove.Vector3", required=("x", "y", "z"))
-QUATERNION = _obj({"x": NUM, "y": NUM, "z": NUM, "w": NUM}, title="foxglove.Quaternion",
-                  required=("x", "y", "z", "w"))
-COLOR = _obj({"r": NUM, "g": NUM, "b": NUM, "a": NUM}, title="foxglove.Color",
-             required=("r", "g", "b", "a"))
-POSE = _obj({"position": VECTOR3, "orientation": QUATERNION}, title="foxglove.Pose",
-            required=("position", "orientation"))
+QUATERNION = _obj(
+    {"x": NUM, "y": NUM, "z": NUM, "w": NUM},
+    title="foxglove.Quaternion",
+    required=("x", "y", "z", "w"),
+)
+COLOR = _obj(
+    {"r": NUM, "g": NUM, "b": NUM, "a": NUM}, title="foxglove.Color", required=("r", "g", "b", "a")
+)
+POSE = _obj(
+    {"position": VECTOR3, "orientation": QUATERNION},
+    title="foxglove.Pose",
+    required=("position", "orientation"),
+)
 FRAME_TRANSFORM = _obj(
-    {"timestamp": TIME, "parent_frame_id": STR, "child_frame_id": STR, "translation": VECTOR3,
-     "rotation": QUATERNION},
+    {
+        "timestamp": TIME,
+        "parent_frame_id": STR,
+        "child_frame_id": STR,
+        "translation": VECTOR3,
+        "rotation": QUATERNION,
+    },
     title="foxglove.FrameTransform",
     description="A transform between two reference frames in 3D space",
-    required=("timestamp", "parent_frame_id", "child_frame_id", "translation", "rotation"))
-FRAME_TRANSFORMS = _obj({"transforms": _arr(FRAME_TRANSFORM)}, title="foxglove.FrameTransforms",
-                        description="An array of FrameTransform messages",
-                        required=("transforms",))
+    required=("timestamp", "parent_frame_id", "child_frame_id", "translation", "rotation"),
+)
+FRAME_TRANSFORMS = _obj(
+    {"transforms": _arr(FRAME_TRANSFORM)},
+    title="foxglove.FrameTransforms",
+    description="An array of FrameTransform messages",
+    required=("transforms",),
+)
 LOG_LEVELS = {"debug": 1, "info": 2, "warning": 3, "error": 4, "fatal": 5}
 LOG = _obj(
-    {"timestamp": TIME,
-     "level": {"title": "foxglove.LogLevel", "oneOf": [
-         {"title": t, "const": c} for t, c in
-         (("UNKNOWN", 0), ("DEBUG", 1), ("INFO", 2), ("WARNING", 3), ("ERROR", 4), ("FATAL", 5))]},
-     "message": STR, "name": STR, "file": STR, "line": {"type": "integer", "minimum": 0}},
-    title="foxglove.Log", description="A log message",
-    required=("timestamp", "level", "message", "name", "file", "line"))
-CUBE = _obj({"pose": POSE, "size": VECTOR3, "color": COLOR}, title="foxglove.CubePrimitive",
-            required=("pose", "size", "color"))
+    {
+        "timestamp": TIME,
+        "level": {
+            "title": "foxglove.LogLevel",
+            "oneOf": [
+                {"title": t, "const": c}
+                for t, c in (
+                    ("UNKNOWN", 0),
+                    ("DEBUG", 1),
+                    ("INFO", 2),
+                    ("WARNING", 3),
+                    ("ERROR", 4),
+                    ("FATAL", 5),
+                )
+            ],
+        },
+        "message": STR,
+        "name": STR,
+        "file": STR,
+        "line": {"type": "integer", "minimum": 0},
+    },
+    title="foxglove.Log",
+    description="A log message",
+    required=("timestamp", "level", "message", "name", "file", "line"),
+)
+CUBE = _obj(
+    {"pose": POSE, "size": VECTOR3, "color": COLOR},
+    title="foxglove.CubePrimitive",
+    required=("pose", "size", "color"),
+)
 CYLINDER = _obj(
     {"pose": POSE, "size": VECTOR3, "bottom_scale": NUM, "top_scale": NUM, "color": COLOR},
     title="foxglove.CylinderPrimitive",
-    required=("pose", "size", "bottom_scale", "top_scale", "color"))
-SPHERE = _obj({"pose": POSE, "size": VECTOR3, "color": COLOR}, title="foxglove.SpherePrimitive",
-              required=("pose", "size", "color"))
-KEY_VALUE = _obj({"key": STR, "value": STR}, title="foxglove.KeyValuePair",
-                 required=("key", "value"))
+    required=("pose", "size", "bottom_scale", "top_scale", "color"),
+)
+SPHERE = _obj(
+    {"pose": POSE, "size": VECTOR3, "color": COLOR},
+    title="foxglove.SpherePrimitive",
+    required=("pose", "size", "color"),
+)
+KEY_VALUE = _obj(
+    {"key": STR, "value": STR}, title="foxglove.KeyValuePair", required=("key", "value")
+)
 SCENE_ENTITY = _obj(
-    {"timestamp": TIME, "frame_id": STR, "id": STR, "lifetime": DURATION, "frame_locked": BOOL,
-     "metadata": _arr(KEY_VALUE), "cubes": _arr(CUBE), "cylinders": _arr(CYLINDER),
-     "spheres": _arr(SPHERE)},
+    {
+        "timestamp": TIME,
+        "frame_id": STR,
+        "id": STR,
+        "lifetime": DURATION,
+        "frame_locked": BOOL,
+        "metadata": _arr(KEY_VALUE),
+        "cubes": _arr(CUBE),
+        "cylinders": _arr(CYLINDER),
+        "spheres": _arr(SPHERE),
+    },
     title="foxglove.SceneEntity",
-    required=("timestamp", "frame_id", "id", "lifetime", "frame_locked"))
-SCENE_UPDATE = _obj({"deletions": _arr(_obj({"timestamp": TIME, "type": INT, "id": STR})),
-                     "entities": _arr(SCENE_ENTITY)},
-                    title="foxglove.SceneUpdate",
-                    description="An update to the entities displayed in a 3D scene",
-                    required=("deletions", "entities"))
+    required=("timestamp", "frame_id", "id", "lifetime", "frame_locked"),
+)
+SCENE_UPDATE = _obj(
+    {
+        "deletions": _arr(_obj({"timestamp": TIME, "type": INT, "id": STR})),
+        "entities": _arr(SCENE_ENTITY),
+    },
+    title="foxglove.SceneUpdate",
+    description="An update to the entities displayed in a 3D scene",
+    required=("deletions", "entities"),
+)
 
 # abs-mj's own schemas
 CAN_FRAME = _obj(
-    {"t_s": {**NUM, "description": "time stamp [s]"}, "arbitration_id": INT, "is_extended_id": BOOL,
-     "dlc": INT, "data": _arr({"type": "integer", "minimum": 0, "maximum": 255}), "data_hex": STR,
-     "direction": STR, "channel": STR, "is_remote_frame": BOOL, "is_error_frame": BOOL,
-     "is_fd": BOOL, "bitrate_switch": BOOL, "error_state_indicator": BOOL},
-    title="abs_mj.CanFrame", description="One raw CAN frame",
-    required=("t_s", "arbitration_id", "data"))
-EVENT = _obj({"t_s": NUM, "name": STR, "detail": STR, "wheel": STR, "derived": BOOL},
-             title="abs_mj.Event",
-             description="A run event (derived: added by the logger, not the run)")
-QPOS = _obj({"t_s": NUM, "qpos": _arr(NUM)}, title="abs_mj.QPos",
-            description="MuJoCo generalised positions")
-METRICS = _obj({"metrics": {"type": "object"}, "energy_j": {"type": "object"},
-                "error": {"type": ["string", "null"]}, "events": {"type": "array"}},
-               title="abs_mj.RunMetrics", description="The run's metrics at its end")
+    {
+        "t_s": {**NUM, "description": "time stamp [s]"},
+        "arbitration_id": INT,
+        "is_extended_id": BOOL,
+        "dlc": INT,
+        "data": _arr({"type": "integer", "minimum": 0, "maximum": 255}),
+        "data_hex": STR,
+        "direction": STR,
+        "channel": STR,
+        "is_remote_frame": BOOL,
+        "is_error_frame": BOOL,
+        "is_fd": BOOL,
+        "bitrate_switch": BOOL,
+        "error_state_indicator": BOOL,
+    },
+    title="abs_mj.CanFrame",
+    description="One raw CAN frame",
+    required=("t_s", "arbitration_id", "data"),
+)
+EVENT = _obj(
+    {"t_s": NUM, "name": STR, "detail": STR, "wheel": STR, "derived": BOOL},
+    title="abs_mj.Event",
+    description="A run event (derived: added by the logger, not the run)",
+)
+QPOS = _obj(
+    {"t_s": NUM, "qpos": _arr(NUM)}, title="abs_mj.QPos", description="MuJoCo generalised positions"
+)
+METRICS = _obj(
+    {
+        "metrics": {"type": "object"},
+        "energy_j": {"type": "object"},
+        "error": {"type": ["string", "null"]},
+        "events": {"type": "array"},
+    },
+    title="abs_mj.RunMetrics",
+    description="The run's metrics at its end",
+)
 
 TOPICS: dict[str, str] = {
     "/vehicle": "abs_mj.VehicleState",
@@ -123,7 +206,8 @@ DERIVED_VEHICLE_KEYS: tuple[str, ...] = signals.names(signals.DERIVED_VEHICLE_SI
 WHEEL_KEYS: tuple[str, ...] = signals.names(signals.LOGGED_WHEEL_SIGNALS)
 """The fields of one wheel in a /wheels message."""
 EXTRA_WHEEL_SIGNALS: tuple[signals.Signal, ...] = tuple(
-    s for s in signals.WHEEL_SIGNALS if s.name not in WHEEL_KEYS)
+    s for s in signals.WHEEL_SIGNALS if s.name not in WHEEL_KEYS
+)
 """Recorded per-wheel signals a /wheels message carries after WHEEL_KEYS."""
 EXTRA_WHEEL_KEYS: tuple[str, ...] = signals.names(EXTRA_WHEEL_SIGNALS)
 
@@ -133,10 +217,11 @@ def _field(s: signals.Signal) -> dict[str, Any]:
 
 
 def vehicle_schema() -> dict[str, Any]:
-    return _obj({s.name: _field(s)
-                 for s in signals.VEHICLE_SIGNALS + signals.DERIVED_VEHICLE_SIGNALS},
-                title="abs_mj.VehicleState",
-                description="Vehicle state at one log instant (SI units)")
+    return _obj(
+        {s.name: _field(s) for s in signals.VEHICLE_SIGNALS + signals.DERIVED_VEHICLE_SIGNALS},
+        title="abs_mj.VehicleState",
+        description="Vehicle state at one log instant (SI units)",
+    )
 
 
 def _wheel_schema() -> dict[str, Any]:
@@ -150,16 +235,22 @@ def wheels_schema(wheels: Sequence[str]) -> dict[str, Any]:
 
 
 def control_schema(wheels: Sequence[str]) -> dict[str, Any]:
-    per = {name: ({**NUM} if not opt else {"type": ["number", "null"]})
-           for name, opt in MEASUREMENT_FIELDS if name != "wheel"}
+    per = {
+        name: ({**NUM} if not opt else {"type": ["number", "null"]})
+        for name, opt in MEASUREMENT_FIELDS
+        if name != "wheel"
+    }
     per.update(stepped=INT, due=INT, command=STR, command_kind=INT, command_value=NUM)
     props: dict[str, Any] = {"t_s": NUM}
     props.update({w: _obj(per) for w in wheels})
-    return _obj(props, title="abs_mj.ControlStep",
-                description="One control instant: each wheel's WheelMeasurement (absent where its "
-                            "controller was not stepped: stepped 0), whether it was due, and the "
-                            "command sent to the hydraulic unit (command_kind: 0 driver, "
-                            "1 pressure [Pa], 2 torque [N m], 3 valve mode)")
+    return _obj(
+        props,
+        title="abs_mj.ControlStep",
+        description="One control instant: each wheel's WheelMeasurement (absent where its "
+        "controller was not stepped: stepped 0), whether it was due, and the "
+        "command sent to the hydraulic unit (command_kind: 0 driver, "
+        "1 pressure [Pa], 2 torque [N m], 3 valve mode)",
+    )
 
 
 def schema_of(value: Any, *, title: str | None = None) -> dict[str, Any]:

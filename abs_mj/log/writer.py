@@ -52,10 +52,17 @@ ZSTD_LEVEL = 1
 def software_versions() -> dict[str, str]:
     """The ``abs_mj.versions`` metadata record: what wrote the log."""
     import numpy
-    return {"abs_mj": abs_mj.__version__, "mujoco": mujoco.__version__, "numpy": numpy.__version__,
-            "python": platform.python_version(), "mcap": getattr(mcap, "__version__", "?"),
-            "python_can": can.__version__, "platform": platform.platform(),
-            "machine": platform.machine()}
+
+    return {
+        "abs_mj": abs_mj.__version__,
+        "mujoco": mujoco.__version__,
+        "numpy": numpy.__version__,
+        "python": platform.python_version(),
+        "mcap": getattr(mcap, "__version__", "?"),
+        "python_can": can.__version__,
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+    }
 
 
 class _DirectFile:
@@ -106,18 +113,21 @@ class _ChunkedWriter:
     zstandard's default, 3).
     """
 
-    def __init__(self, stream: Any, *, chunk_size: int, compression: CompressionType,
-                 zstd_level: int = 3) -> None:
+    def __init__(
+        self, stream: Any, *, chunk_size: int, compression: CompressionType, zstd_level: int = 3
+    ) -> None:
         if isinstance(stream, io.RawIOBase):  # as mcap's Writer does
             stream = io.BufferedWriter(stream)
         self._stream = stream
         self._chunk_size = chunk_size
         if compression == CompressionType.ZSTD:
             import zstandard
+
             compress = zstandard.ZstdCompressor(level=zstd_level).compress
             self._compression, self._compress = "zstd", compress
         elif compression == CompressionType.LZ4:
             import lz4.frame
+
             self._compression, self._compress = "lz4", lz4.frame.compress
         else:
             self._compression, self._compress = "", None
@@ -151,19 +161,30 @@ class _ChunkedWriter:
         offset = self._stream.tell()
         self._n_metadata += 1
         Metadata(name=name, metadata=data).write(self._rb)
-        self._metadata_indexes.append(MetadataIndex(offset=offset, length=self._rb.count,
-                                                    name=name))
+        self._metadata_indexes.append(
+            MetadataIndex(offset=offset, length=self._rb.count, name=name)
+        )
         self._flush()
 
-    def add_attachment(self, create_time: int, log_time: int, name: str, media_type: str,
-                       data: bytes) -> None:
+    def add_attachment(
+        self, create_time: int, log_time: int, name: str, media_type: str, data: bytes
+    ) -> None:
         offset = self._stream.tell()
         self._n_attachments += 1
-        Attachment(create_time=create_time, log_time=log_time, name=name, media_type=media_type,
-                   data=data).write(self._rb)
-        self._attachment_indexes.append(AttachmentIndex(
-            offset=offset, length=self._rb.count, create_time=create_time, log_time=log_time,
-            data_size=len(data), name=name, media_type=media_type))
+        Attachment(
+            create_time=create_time, log_time=log_time, name=name, media_type=media_type, data=data
+        ).write(self._rb)
+        self._attachment_indexes.append(
+            AttachmentIndex(
+                offset=offset,
+                length=self._rb.count,
+                create_time=create_time,
+                log_time=log_time,
+                data_size=len(data),
+                name=name,
+                media_type=media_type,
+            )
+        )
         self._flush()
 
     # -- records inside chunks ---------------------------------------------------------------
@@ -180,24 +201,35 @@ class _ChunkedWriter:
         self._to_chunk(schema)
         return sid
 
-    def register_channel(self, topic: str, message_encoding: str, schema_id: int,
-                         metadata: dict[str, str] | None = None) -> int:
+    def register_channel(
+        self,
+        topic: str,
+        message_encoding: str,
+        schema_id: int,
+        metadata: dict[str, str] | None = None,
+    ) -> int:
         cid = len(self._channels) + 1
-        self._channels[cid] = channel = Channel(id=cid, topic=topic,
-                                                message_encoding=message_encoding,
-                                                schema_id=schema_id, metadata=dict(metadata or {}))
+        self._channels[cid] = channel = Channel(
+            id=cid,
+            topic=topic,
+            message_encoding=message_encoding,
+            schema_id=schema_id,
+            metadata=dict(metadata or {}),
+        )
         self._to_chunk(channel)
         return cid
 
-    def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
-                    sequence: int = 0) -> None:
+    def add_message(
+        self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
+    ) -> None:
         chunk = self._chunk
         index = self._index.get(channel_id)
         if index is None:
             index = self._index[channel_id] = []
         index += (log_time, len(chunk))
-        chunk += _MESSAGE_HEAD(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time,
-                               publish_time)
+        chunk += _MESSAGE_HEAD(
+            _OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time, publish_time
+        )
         chunk += data
         if len(chunk) > self._chunk_size:
             self._finish_chunk()
@@ -216,9 +248,14 @@ class _ChunkedWriter:
         self._n_chunks += 1
         data = self._chunk  # not copied: a new bytearray takes the next chunk
         packed = self._compress(data) if self._compress is not None else data
-        chunk = Chunk(compression=self._compression, data=packed, message_start_time=t0,
-                      message_end_time=t1, uncompressed_crc=zlib.crc32(data),
-                      uncompressed_size=len(data))
+        chunk = Chunk(
+            compression=self._compression,
+            data=packed,
+            message_start_time=t0,
+            message_end_time=t1,
+            uncompressed_crc=zlib.crc32(data),
+            uncompressed_size=len(data),
+        )
         start = self._stream.tell()
         chunk.write(self._rb)
         length = self._rb.count
@@ -229,16 +266,25 @@ class _ChunkedWriter:
         for cid, rec in self._index.items():
             offsets[cid] = at
             n = len(rec)
-            parts.append(struct.pack(f"<BQHI{n}Q", Opcode.MESSAGE_INDEX, 6 + 8 * n, cid, 8 * n,
-                                     *rec))
+            parts.append(
+                struct.pack(f"<BQHI{n}Q", Opcode.MESSAGE_INDEX, 6 + 8 * n, cid, 8 * n, *rec)
+            )
             at += 15 + 8 * n
         indexes = b"".join(parts)
         self._stream.write(indexes)
-        self._chunk_indexes.append(ChunkIndex(
-            message_start_time=t0, message_end_time=t1, chunk_start_offset=start,
-            chunk_length=length, message_index_offsets=offsets,
-            message_index_length=len(indexes), compression=self._compression,
-            compressed_size=len(packed), uncompressed_size=len(data)))
+        self._chunk_indexes.append(
+            ChunkIndex(
+                message_start_time=t0,
+                message_end_time=t1,
+                chunk_start_offset=start,
+                chunk_length=length,
+                message_index_offsets=offsets,
+                message_index_length=len(indexes),
+                compression=self._compression,
+                compressed_size=len(packed),
+                uncompressed_size=len(data),
+            )
+        )
         self._chunk = bytearray()
         self._index = {}
 
@@ -257,14 +303,25 @@ class _ChunkedWriter:
             begin = sb.count
             for r in records:
                 r.write(sb)
-            offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + begin,
-                                         group_length=sb.count - begin))
+            offsets.append(
+                SummaryOffset(
+                    group_opcode=opcode,
+                    group_start=summary_start + begin,
+                    group_length=sb.count - begin,
+                )
+            )
 
-        stats = Statistics(attachment_count=self._n_attachments, channel_count=len(self._channels),
-                           channel_message_counts=self._counts, chunk_count=self._n_chunks,
-                           message_count=self._n_messages, metadata_count=self._n_metadata,
-                           message_start_time=self._t_start, message_end_time=self._t_end,
-                           schema_count=len(self._schemas))
+        stats = Statistics(
+            attachment_count=self._n_attachments,
+            channel_count=len(self._channels),
+            channel_message_counts=self._counts,
+            chunk_count=self._n_chunks,
+            message_count=self._n_messages,
+            metadata_count=self._n_metadata,
+            message_start_time=self._t_start,
+            message_end_time=self._t_end,
+            schema_count=len(self._schemas),
+        )
         group(Opcode.SCHEMA, self._schemas.values())
         group(Opcode.CHANNEL, self._channels.values())
         group(Opcode.STATISTICS, [stats])
@@ -275,11 +332,16 @@ class _ChunkedWriter:
         for o in offsets:
             o.write(sb)
         summary = sb.end()
-        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start if summary else 0,
-                                     offset_start), zlib.crc32(summary))
+        crc = zlib.crc32(
+            struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start if summary else 0, offset_start),
+            zlib.crc32(summary),
+        )
         self._stream.write(summary)
-        Footer(summary_start=summary_start if summary else 0, summary_offset_start=offset_start,
-               summary_crc=crc).write(self._rb)
+        Footer(
+            summary_start=summary_start if summary else 0,
+            summary_offset_start=offset_start,
+            summary_crc=crc,
+        ).write(self._rb)
         self._flush()
         self._stream.write(_MCAP_MAGIC)
 
@@ -287,11 +349,19 @@ class _ChunkedWriter:
 class _JsonMcap:
     """An MCAP writer of JSON messages with JSON-Schema channels."""
 
-    def __init__(self, out: str | os.PathLike | IO[bytes], *,
-                 chunk_size: int = DEFAULT_CHUNK_SIZE, compression: str = "zstd",
-                 library: str | None = None) -> None:
-        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
-                "none": CompressionType.NONE}
+    def __init__(
+        self,
+        out: str | os.PathLike | IO[bytes],
+        *,
+        chunk_size: int = DEFAULT_CHUNK_SIZE,
+        compression: str = "zstd",
+        library: str | None = None,
+    ) -> None:
+        comp = {
+            "zstd": CompressionType.ZSTD,
+            "lz4": CompressionType.LZ4,
+            "none": CompressionType.NONE,
+        }
         if compression not in comp:
             raise ValueError(f"compression must be one of {sorted(comp)}, got {compression!r}")
         if isinstance(out, (str, os.PathLike)):
@@ -303,23 +373,31 @@ class _JsonMcap:
             self.stream = out
             self._own = False
             self.name = getattr(out, "name", "<stream>")
-        self.writer = _ChunkedWriter(self.stream, chunk_size=chunk_size,
-                                     compression=comp[compression], zstd_level=ZSTD_LEVEL)
+        self.writer = _ChunkedWriter(
+            self.stream, chunk_size=chunk_size, compression=comp[compression], zstd_level=ZSTD_LEVEL
+        )
         self.writer.start(profile="", library=library or f"abs-mj {abs_mj.__version__}")
         self._schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}
         self.seq = 0
         self.closed = False
 
-    def channel(self, topic: str, schema_name: str, schema: Mapping[str, Any],
-                metadata: Mapping[str, str] | None = None) -> int:
+    def channel(
+        self,
+        topic: str,
+        schema_name: str,
+        schema: Mapping[str, Any],
+        metadata: Mapping[str, str] | None = None,
+    ) -> int:
         sid = self._schemas.get(schema_name)
         if sid is None:
-            sid = self.writer.register_schema(name=schema_name, encoding="jsonschema",
-                                              data=json.dumps(schema).encode())
+            sid = self.writer.register_schema(
+                name=schema_name, encoding="jsonschema", data=json.dumps(schema).encode()
+            )
             self._schemas[schema_name] = sid
-        cid = self.writer.register_channel(topic=topic, message_encoding="json", schema_id=sid,
-                                           metadata=dict(metadata or {}))
+        cid = self.writer.register_channel(
+            topic=topic, message_encoding="json", schema_id=sid, metadata=dict(metadata or {})
+        )
         self.channels[topic] = cid
         return cid
 
@@ -329,8 +407,9 @@ class _JsonMcap:
     def write_raw(self, cid: int, t_ns: int, data: bytes) -> None:
         """One message; its sequence number orders messages across topics (file order)."""
         self.seq = (self.seq + 1) & 0xFFFFFFFF
-        self.writer.add_message(channel_id=cid, log_time=t_ns, publish_time=t_ns, data=data,
-                                sequence=self.seq)
+        self.writer.add_message(
+            channel_id=cid, log_time=t_ns, publish_time=t_ns, data=data, sequence=self.seq
+        )
 
     def close(self) -> None:
         if self.closed:
@@ -341,4 +420,3 @@ class _JsonMcap:
         finally:
             if self._own:
                 self.stream.close()
-

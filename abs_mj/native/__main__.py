@@ -17,8 +17,10 @@ def main(argv: list[str]) -> int:
     if lib is None:
         print(f"native force path: unavailable: {native.unavailable_reason()}")
         return 1
-    print(f"native force path: available ({native.library_path()}, ABI {native.ABI}, "
-          f"sources {lib.abs_source_hash().decode()})")
+    print(
+        f"native force path: available ({native.library_path()}, ABI {native.ABI}, "
+        f"sources {lib.abs_source_hash().decode()})"
+    )
     return 0
 
 

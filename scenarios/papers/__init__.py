@@ -26,12 +26,15 @@ class Reproduction:
 REPRODUCTIONS: dict[str, Reproduction] = {}
 
 
-def reproduction(key: str, *, title: str) -> Callable[[Callable[[], list[Row]]], Callable[[], list[Row]]]:
+def reproduction(
+    key: str, *, title: str
+) -> Callable[[Callable[[], list[Row]]], Callable[[], list[Row]]]:
     def deco(fn: Callable[[], list[Row]]) -> Callable[[], list[Row]]:
         if key in REPRODUCTIONS:
             raise ValueError(f"reproduction {key!r} registered twice")
         REPRODUCTIONS[key] = Reproduction(key, title, fn)
         return fn
+
     return deco
 
 
@@ -48,6 +51,8 @@ def format_rows(rows: list[Row]) -> str:
         theirs = r.get("theirs")
         diff = "" if theirs in (None, 0) else f"{(r['ours'] - theirs) / abs(theirs):+.1%}"
         t = "-" if theirs is None else f"{theirs:10.3f}"
-        out.append(f"{r['case']:40s} {r['quantity']:28s} {r['ours']:10.3f} {t:>10s} {diff:>8s}  "
-                   f"{r.get('unit', '')}  {r.get('note', '')}")
+        out.append(
+            f"{r['case']:40s} {r['quantity']:28s} {r['ours']:10.3f} {t:>10s} {diff:>8s}  "
+            f"{r.get('unit', '')}  {r.get('note', '')}"
+        )
     return "\n".join(out)

@@ -46,7 +46,9 @@ V_MIN_MPS = 3.0
 SETTLE_BAND = 0.02
 HF_WINDOW_S = 0.05  # moving-average length of the high-pass [s]
 G = 9.81
-PAPER_RECOVERY_S = 2.3  # Dash sec. V: "the wheel speed suddenly is increases by the controller at 2.3 seconds"
+PAPER_RECOVERY_S = (
+    2.3  # Dash sec. V: "the wheel speed suddenly is increases by the controller at 2.3 seconds"
+)
 
 
 def hf_rms(x: np.ndarray, n: int = 50) -> float:
@@ -59,13 +61,18 @@ def hf_rms(x: np.ndarray, n: int = 50) -> float:
     return float(np.sqrt(np.mean(d * d)))
 
 
-def required_voltage(tb_nm: np.ndarray, omega_radps: np.ndarray, dt_s: float, motor: Any) -> np.ndarray:
+def required_voltage(
+    tb_nm: np.ndarray, omega_radps: np.ndarray, dt_s: float, motor: Any
+) -> np.ndarray:
     """Dash eq. (17): V = (L / Km) dT_b/dt + (R / Km) T_b + Kb omega_w, T_b in the paper's sign
     (negative braking), from the torque command."""
     dtdt = np.gradient(tb_nm, dt_s)
     km = motor.torque_constant_nm_per_a
-    return motor.inductance_h / km * dtdt + motor.resistance_ohm / km * tb_nm \
+    return (
+        motor.inductance_h / km * dtdt
+        + motor.resistance_ohm / km * tb_nm
         + motor.back_emf_v_s_per_rad * omega_radps
+    )
 
 
 @dataclass(frozen=True)
@@ -88,10 +95,9 @@ def _ideal_stop_m(*, v0: float, mu: float, mass: float, c_aero: float) -> float:
     return mass / (2.0 * c_aero) * math.log1p(c_aero * v0 * v0 / (mass * mu * G))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _run_cached(surface: int, overrides: tuple[tuple[str, Any], ...]) -> CaseResult:
-    from abs_mj import scenarios
-    from abs_mj import tyre
+    from abs_mj import scenarios, tyre
     from abs_mj.sim import Simulation, build_parts
 
     sc = scenarios.load(f"dash2012_surface{surface}")
@@ -107,8 +113,18 @@ def _run_cached(surface: int, overrides: tuple[tuple[str, Any], ...]) -> CaseRes
         c = sim.controllers[0]
         if due[0] and not c.frozen:
             core = c.core
-            rows.append((t_s, meas[0].vehicle_speed_mps, meas[0].wheel_speed_radps, core.lam, core.s,
-                         core.theta, core.tb, core.k))
+            rows.append(
+                (
+                    t_s,
+                    meas[0].vehicle_speed_mps,
+                    meas[0].wheel_speed_radps,
+                    core.lam,
+                    core.s,
+                    core.theta,
+                    core.tb,
+                    core.k,
+                )
+            )
 
     sim.control.step_listeners.append(listen)
     result = sim.run()
@@ -123,8 +139,11 @@ def _run_cached(surface: int, overrides: tuple[tuple[str, Any], ...]) -> CaseRes
     slide = active & (t >= T_SLIDE_S)
     err = lam - lam_d
     outside = np.nonzero(active & (np.abs(err) > SETTLE_BAND))[0]
-    settle = float(t[outside[-1] + 1]) if len(outside) and outside[-1] + 1 < len(t) else (
-        0.0 if not len(outside) else float("nan"))
+    settle = (
+        float(t[outside[-1] + 1])
+        if len(outside) and outside[-1] + 1 < len(t)
+        else (0.0 if not len(outside) else float("nan"))
+    )
     slip = -lam
     ia = np.nonzero(active)[0]
     peak_i = ia[np.argmax(slip[ia])]
@@ -154,12 +173,22 @@ def _run_cached(surface: int, overrides: tuple[tuple[str, Any], ...]) -> CaseRes
         "stopping_distance_m": float(m["stopping_distance_m"]),
         "stopping_time_s": float(m["stopping_time_s"]),
         "lock_time_above_15kmh_s": float(sum(m["lock_time_above_15kmh_s"].values())),
-        "ideal_stop_m": _ideal_stop_m(v0=float(m["initial_speed_mps"]), mu=mu_peak,
-                                      mass=float(result.total_mass_kg),
-                                      c_aero=float(parts.aero.c_aero_kg_per_m)),
+        "ideal_stop_m": _ideal_stop_m(
+            v0=float(m["initial_speed_mps"]),
+            mu=mu_peak,
+            mass=float(result.total_mass_kg),
+            c_aero=float(parts.aero.c_aero_kg_per_m),
+        ),
     }
-    return CaseResult(surface=surface, overrides=overrides, trace=trace, metrics=metrics,
-                      run_metrics=dict(m), mu_peak=mu_peak, error=result.error)
+    return CaseResult(
+        surface=surface,
+        overrides=overrides,
+        trace=trace,
+        metrics=metrics,
+        run_metrics=dict(m),
+        mu_peak=mu_peak,
+        error=result.error,
+    )
 
 
 def run_case(surface: int, **overrides: Any) -> CaseResult:
@@ -171,6 +200,7 @@ def b_ratio(params: Any = None) -> float:
     """b_hat / b for the controller's nominal b (= c3): (1 - delta^2)^(1/2) (Dash (41)-(43)); the
     adaptation settles at mu_p * b_hat / b when the plant's b equals the nominal one."""
     from abs_mj.controllers.dash2012 import SmcDashParams, b_bounds
+
     p = params or SmcDashParams()
     b_hat, _ = b_bounds(1.0, p.uncertainty)
     return b_hat
@@ -182,7 +212,9 @@ NO_ADAPT_THIN_PHIS = (0.02, 0.015, 0.012)
 DASH_TABLE1 = {"vehicle_mass_kg": 1400.0, "normal_load_n": 3560.0, "wheel_inertia_kg_m2": 0.65}
 
 
-@reproduction("dash2012", title="Dash & Subudhi 2012: adaptive SMC slip control, sliding surface (35) vs (36)")
+@reproduction(
+    "dash2012", title="Dash & Subudhi 2012: adaptive SMC slip control, sliding surface (35) vs (36)"
+)
 def reproduce() -> list[Row]:
     rows: list[Row] = []
     res = {S: run_case(S) for S in (35, 36)}
@@ -190,50 +222,153 @@ def reproduce() -> list[Row]:
         m = r.metrics
         case = f"surface ({S}), defaults"
         rows += [
-            {"case": case, "quantity": "settling time (|e| <= 0.02)", "ours": m["settling_time_s"], "theirs": None,
-             "unit": "s", "note": "Fig. 7: tracks 0.2 'excellently'"},
-            {"case": case, "quantity": "steady slip RMS error", "ours": 100.0 * m["steady_rms_error"],
-             "theirs": None, "unit": "% slip", "note": f"t >= {T_SLIDE_S} s, v >= {V_MIN_MPS} m/s"},
-            {"case": case, "quantity": "peak slip", "ours": m["peak_slip"], "theirs": None, "unit": "-",
-             "note": f"at {m['peak_slip_time_s']:.3f} s; Fig. 7 slip axis spans 0..-0.8"},
-            {"case": case, "quantity": "near-lock recovery time", "ours": m["recovery_time_s"],
-             "theirs": PAPER_RECOVERY_S, "unit": "s", "note": "sec. V; nan: our slip never exceeded 0.5"},
-            {"case": case, "quantity": "mu_p estimate at 3 m/s", "ours": m["mu_p_estimate"], "theirs": None,
-             "unit": "-", "note": f"true {r.mu_peak:.3f}; equilibrium mu_p b_hat/b = {r.mu_peak * b_ratio():.3f}"},
-            {"case": case, "quantity": "HF torque RMS (chattering)", "ours": m["hf_torque_rms_nm"], "theirs": None,
-             "unit": "N m", "note": "Fig. 6"},
-            {"case": case, "quantity": "HF required voltage RMS", "ours": m["hf_voltage_rms_v"], "theirs": None,
-             "unit": "V", "note": "Fig. 8, eq. (17) from the command"},
-            {"case": case, "quantity": "sign changes of s", "ours": m["s_sign_changes_per_s"], "theirs": None,
-             "unit": "1/s", "note": ""},
-            {"case": case, "quantity": "stopping distance", "ours": m["stopping_distance_m"], "theirs": None,
-             "unit": "m", "note": f"not in the paper; peak mu all the way: {m['ideal_stop_m']:.2f} m"},
-            {"case": case, "quantity": "stopping time", "ours": m["stopping_time_s"], "theirs": None,
-             "unit": "s", "note": "not in the paper (its plots span 0-3 s)"},
+            {
+                "case": case,
+                "quantity": "settling time (|e| <= 0.02)",
+                "ours": m["settling_time_s"],
+                "theirs": None,
+                "unit": "s",
+                "note": "Fig. 7: tracks 0.2 'excellently'",
+            },
+            {
+                "case": case,
+                "quantity": "steady slip RMS error",
+                "ours": 100.0 * m["steady_rms_error"],
+                "theirs": None,
+                "unit": "% slip",
+                "note": f"t >= {T_SLIDE_S} s, v >= {V_MIN_MPS} m/s",
+            },
+            {
+                "case": case,
+                "quantity": "peak slip",
+                "ours": m["peak_slip"],
+                "theirs": None,
+                "unit": "-",
+                "note": f"at {m['peak_slip_time_s']:.3f} s; Fig. 7 slip axis spans 0..-0.8",
+            },
+            {
+                "case": case,
+                "quantity": "near-lock recovery time",
+                "ours": m["recovery_time_s"],
+                "theirs": PAPER_RECOVERY_S,
+                "unit": "s",
+                "note": "sec. V; nan: our slip never exceeded 0.5",
+            },
+            {
+                "case": case,
+                "quantity": "mu_p estimate at 3 m/s",
+                "ours": m["mu_p_estimate"],
+                "theirs": None,
+                "unit": "-",
+                "note": f"true {r.mu_peak:.3f}; equilibrium mu_p b_hat/b = {r.mu_peak * b_ratio():.3f}",
+            },
+            {
+                "case": case,
+                "quantity": "HF torque RMS (chattering)",
+                "ours": m["hf_torque_rms_nm"],
+                "theirs": None,
+                "unit": "N m",
+                "note": "Fig. 6",
+            },
+            {
+                "case": case,
+                "quantity": "HF required voltage RMS",
+                "ours": m["hf_voltage_rms_v"],
+                "theirs": None,
+                "unit": "V",
+                "note": "Fig. 8, eq. (17) from the command",
+            },
+            {
+                "case": case,
+                "quantity": "sign changes of s",
+                "ours": m["s_sign_changes_per_s"],
+                "theirs": None,
+                "unit": "1/s",
+                "note": "",
+            },
+            {
+                "case": case,
+                "quantity": "stopping distance",
+                "ours": m["stopping_distance_m"],
+                "theirs": None,
+                "unit": "m",
+                "note": f"not in the paper; peak mu all the way: {m['ideal_stop_m']:.2f} m",
+            },
+            {
+                "case": case,
+                "quantity": "stopping time",
+                "ours": m["stopping_time_s"],
+                "theirs": None,
+                "unit": "s",
+                "note": "not in the paper (its plots span 0-3 s)",
+            },
         ]
     ratio = res[36].metrics["hf_torque_rms_nm"] / res[35].metrics["hf_torque_rms_nm"]
-    rows.append({"case": "(36) / (35), defaults", "quantity": "HF torque RMS ratio", "ours": ratio, "theirs": None,
-                 "unit": "-", "note": "paper: (36) chatters less, i.e. < 1 (no number)"})
+    rows.append(
+        {
+            "case": "(36) / (35), defaults",
+            "quantity": "HF torque RMS ratio",
+            "ours": ratio,
+            "theirs": None,
+            "unit": "-",
+            "note": "paper: (36) chatters less, i.e. < 1 (no number)",
+        }
+    )
     thin = {S: run_case(S, phi=THIN_PHI) for S in (35, 36)}
     for S, r in thin.items():
-        rows.append({"case": f"surface ({S}), phi = {THIN_PHI}", "quantity": "HF torque RMS (chattering)",
-                     "ours": r.metrics["hf_torque_rms_nm"], "theirs": None, "unit": "N m",
-                     "note": f"steady RMS slip error {100 * r.metrics['steady_rms_error']:.2f} %"})
-    rows.append({"case": f"(36) / (35), phi = {THIN_PHI}", "quantity": "HF torque RMS ratio",
-                 "ours": thin[36].metrics["hf_torque_rms_nm"] / thin[35].metrics["hf_torque_rms_nm"],
-                 "theirs": None, "unit": "-", "note": "paper: < 1"})
+        rows.append(
+            {
+                "case": f"surface ({S}), phi = {THIN_PHI}",
+                "quantity": "HF torque RMS (chattering)",
+                "ours": r.metrics["hf_torque_rms_nm"],
+                "theirs": None,
+                "unit": "N m",
+                "note": f"steady RMS slip error {100 * r.metrics['steady_rms_error']:.2f} %",
+            }
+        )
+    rows.append(
+        {
+            "case": f"(36) / (35), phi = {THIN_PHI}",
+            "quantity": "HF torque RMS ratio",
+            "ours": thin[36].metrics["hf_torque_rms_nm"] / thin[35].metrics["hf_torque_rms_nm"],
+            "theirs": None,
+            "unit": "-",
+            "note": "paper: < 1",
+        }
+    )
     fixed = {S: run_case(S, **NO_ADAPT) for S in (35, 36)}
     for S, r in fixed.items():
-        rows.append({"case": f"surface ({S}), no adaptation", "quantity": "steady mean |slip error|",
-                     "ours": 100.0 * r.metrics["steady_mean_abs_error"], "theirs": None, "unit": "% slip",
-                     "note": f"mu_p_hat fixed 0.5 vs 0.4; HF torque {r.metrics['hf_torque_rms_nm']:.2f} N m"})
+        rows.append(
+            {
+                "case": f"surface ({S}), no adaptation",
+                "quantity": "steady mean |slip error|",
+                "ours": 100.0 * r.metrics["steady_mean_abs_error"],
+                "theirs": None,
+                "unit": "% slip",
+                "note": f"mu_p_hat fixed 0.5 vs 0.4; HF torque {r.metrics['hf_torque_rms_nm']:.2f} N m",
+            }
+        )
     for phi in NO_ADAPT_THIN_PHIS:  # can (35) reach (36)'s accuracy by thinning its layer?
         r = run_case(35, phi=phi, **NO_ADAPT)
-        rows.append({"case": f"surface (35), no adaptation, phi = {phi}", "quantity": "steady mean |slip error|",
-                     "ours": 100.0 * r.metrics["steady_mean_abs_error"], "theirs": None, "unit": "% slip",
-                     "note": f"HF torque {r.metrics['hf_torque_rms_nm']:.2f} N m"})
+        rows.append(
+            {
+                "case": f"surface (35), no adaptation, phi = {phi}",
+                "quantity": "steady mean |slip error|",
+                "ours": 100.0 * r.metrics["steady_mean_abs_error"],
+                "theirs": None,
+                "unit": "% slip",
+                "note": f"HF torque {r.metrics['hf_torque_rms_nm']:.2f} N m",
+            }
+        )
     r = run_case(36, **DASH_TABLE1)
-    rows.append({"case": "surface (36), Table 1 model in controller", "quantity": "steady slip RMS error",
-                 "ours": 100.0 * r.metrics["steady_rms_error"], "theirs": None, "unit": "% slip",
-                 "note": f"plant 400 kg / J 1.0; mu_p estimate {r.metrics['mu_p_estimate']:.3f}"})
+    rows.append(
+        {
+            "case": "surface (36), Table 1 model in controller",
+            "quantity": "steady slip RMS error",
+            "ours": 100.0 * r.metrics["steady_rms_error"],
+            "theirs": None,
+            "unit": "% slip",
+            "note": f"plant 400 kg / J 1.0; mu_p estimate {r.metrics['mu_p_estimate']:.3f}",
+        }
+    )
     return rows

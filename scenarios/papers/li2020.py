@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from abs_mj import scenarios
-from abs_mj.sim import RunResult, Simulation
 from abs_mj.scenarios.papers import Row, reproduction
+from abs_mj.sim import RunResult, Simulation
 
 #: Li 2020 Table 3 [m] (and sec. 4 text, Fig. 16-18).
 TABLE3: dict[str, dict[str, float]] = {
@@ -28,10 +28,16 @@ TABLE3: dict[str, dict[str, float]] = {
     "li2020_changing_road": {"msmes_afsmc": 115.6, "cosr_afsmc": 119.7},
 }
 #: Li 2020 Table 3 "Improvement" row [%].
-IMPROVEMENT: dict[str, float] = {"li2020_wet_cobble": 2.5, "li2020_defined_road": 13.2,
-                                 "li2020_changing_road": 3.4}
-CASE_LABEL = {"li2020_wet_cobble": "cobble wet", "li2020_defined_road": "defined road (eq. 65)",
-              "li2020_changing_road": "changing road (4 s wet cobble)"}
+IMPROVEMENT: dict[str, float] = {
+    "li2020_wet_cobble": 2.5,
+    "li2020_defined_road": 13.2,
+    "li2020_changing_road": 3.4,
+}
+CASE_LABEL = {
+    "li2020_wet_cobble": "cobble wet",
+    "li2020_defined_road": "defined road (eq. 65)",
+    "li2020_changing_road": "changing road (4 s wet cobble)",
+}
 DEFINED_ROAD_OPTIMUM = 0.4  # Li eq. (65) with lambda* = 0.4
 
 
@@ -50,8 +56,9 @@ class CaseRun:
         return float(self.result.metrics["stopping_distance_m"])
 
 
-def run_case(scenario: str, controller: str, params: dict[str, Any] | None = None,
-             **sections: dict[str, Any]) -> CaseRun:
+def run_case(
+    scenario: str, controller: str, params: dict[str, Any] | None = None, **sections: dict[str, Any]
+) -> CaseRun:
     """Run a Li scenario with ``controller`` (the scenario's controller params are kept, e.g.
     ``decel_source``, and ``params`` override them; ``sections`` override scenario sections)."""
     sc = scenarios.load(scenario)
@@ -75,8 +82,13 @@ def run_case(scenario: str, controller: str, params: dict[str, Any] | None = Non
         raise RuntimeError(f"{scenario} with {controller}: {result.error}")
     keys = logs[0].keys() if logs else ()
     internals = {k.split(".", 1)[-1]: np.array([row.get(k, np.nan) for row in logs]) for k in keys}
-    return CaseRun(scenario=scenario, controller=controller, result=result, t_s=np.array(times),
-                   internals=internals)
+    return CaseRun(
+        scenario=scenario,
+        controller=controller,
+        result=result,
+        t_s=np.array(times),
+        internals=internals,
+    )
 
 
 def run_all() -> dict[tuple[str, str], CaseRun]:
@@ -104,26 +116,77 @@ def rows_from(runs: dict[tuple[str, str], CaseRun]) -> list[Row]:
         label = CASE_LABEL[case]
         d = {c: runs[(case, c)].distance_m for c in theirs}
         for ctrl, value in theirs.items():
-            rows.append({"case": label, "quantity": f"braking distance {ctrl.split('_')[0].upper()}-AFSMC",
-                         "ours": d[ctrl], "theirs": value, "unit": "m", "note": "Table 3"})
+            rows.append(
+                {
+                    "case": label,
+                    "quantity": f"braking distance {ctrl.split('_')[0].upper()}-AFSMC",
+                    "ours": d[ctrl],
+                    "theirs": value,
+                    "unit": "m",
+                    "note": "Table 3",
+                }
+            )
         imp = 100.0 * (d["cosr_afsmc"] - d["msmes_afsmc"]) / d["cosr_afsmc"]
-        rows.append({"case": label, "quantity": "improvement MSMES vs COSR", "ours": imp,
-                     "theirs": IMPROVEMENT[case], "unit": "%", "note": "Table 3"})
+        rows.append(
+            {
+                "case": label,
+                "quantity": "improvement MSMES vs COSR",
+                "ours": imp,
+                "theirs": IMPROVEMENT[case],
+                "unit": "%",
+                "note": "Table 3",
+            }
+        )
     esa = runs[("li2020_defined_road", "esa_afsmc")]
-    rows.append({"case": CASE_LABEL["li2020_defined_road"], "quantity": "braking distance ESA-AFSMC",
-                 "ours": esa.distance_m, "theirs": None, "unit": "m", "note": "Fig. 14 seeker, no distance given"})
+    rows.append(
+        {
+            "case": CASE_LABEL["li2020_defined_road"],
+            "quantity": "braking distance ESA-AFSMC",
+            "ours": esa.distance_m,
+            "theirs": None,
+            "unit": "m",
+            "note": "Fig. 14 seeker, no distance given",
+        }
+    )
     locked = runs[("li2020_defined_road", "none")]
-    rows.append({"case": CASE_LABEL["li2020_defined_road"], "quantity": "braking distance, no ABS",
-                 "ours": locked.distance_m, "theirs": None, "unit": "m", "note": "full pedal, wheel locks"})
+    rows.append(
+        {
+            "case": CASE_LABEL["li2020_defined_road"],
+            "quantity": "braking distance, no ABS",
+            "ours": locked.distance_m,
+            "theirs": None,
+            "unit": "m",
+            "note": "full pedal, wheel locks",
+        }
+    )
     ref, slip = settled_slip(runs[("li2020_defined_road", "msmes_afsmc")])
-    rows.append({"case": CASE_LABEL["li2020_defined_road"], "quantity": "MSMES final slip reference",
-                 "ours": ref, "theirs": DEFINED_ROAD_OPTIMUM, "unit": "-", "note": "Fig. 14: settles at 0.4"})
-    rows.append({"case": CASE_LABEL["li2020_defined_road"], "quantity": "MSMES mean slip after 2 s",
-                 "ours": slip, "theirs": DEFINED_ROAD_OPTIMUM, "unit": "-", "note": "curve optimum 0.4"})
+    rows.append(
+        {
+            "case": CASE_LABEL["li2020_defined_road"],
+            "quantity": "MSMES final slip reference",
+            "ours": ref,
+            "theirs": DEFINED_ROAD_OPTIMUM,
+            "unit": "-",
+            "note": "Fig. 14: settles at 0.4",
+        }
+    )
+    rows.append(
+        {
+            "case": CASE_LABEL["li2020_defined_road"],
+            "quantity": "MSMES mean slip after 2 s",
+            "ours": slip,
+            "theirs": DEFINED_ROAD_OPTIMUM,
+            "unit": "-",
+            "note": "curve optimum 0.4",
+        }
+    )
     return rows
 
 
-@reproduction("li2020", title="Li, Du, Li 2020 Table 3: braking distances of MSMES-AFSMC vs COSR-AFSMC, "
-              "quarter car from 30 m/s")
+@reproduction(
+    "li2020",
+    title="Li, Du, Li 2020 Table 3: braking distances of MSMES-AFSMC vs COSR-AFSMC, "
+    "quarter car from 30 m/s",
+)
 def li2020() -> list[Row]:
     return rows_from(run_all())

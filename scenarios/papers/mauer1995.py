@@ -27,10 +27,9 @@ from typing import Any
 
 import numpy as np
 
-from abs_mj import controllers
-from abs_mj import scenarios
-from abs_mj.sim import RunResult, Simulation
+from abs_mj import controllers, scenarios
 from abs_mj.scenarios.papers import Row, reproduction
+from abs_mj.sim import RunResult, Simulation
 
 PAPER_FUZZY_STOP_M = 54.0  # Mauer sec. VI, Fig. 17
 PAPER_PI_STOP_M = 61.0  # Mauer sec. VI, Fig. 16
@@ -68,10 +67,15 @@ def _scenario(name: str, **over: Mapping[str, Any]):
     if name == ROUGH_PI:
         pi = PI_SETUP if pi_controller_name() == "pi_slip" else MAUER_PI
         sc = scenarios.load(ROUGH_FUZZY)
-        sc = sc.replace(name=ROUGH_PI, description="Mauer 1995 Fig. 16: " + sc.description.split(": ", 1)[1]
-                        .replace("fuzzy ABS (fuzzy_mauer)", f"the PI slip controller ({pi['name']})")
-                        .replace("Paper: stops in 54 m.", "Paper: stops in 61 m."),
-                        follows="Mauer 1995, IEEE Trans. Fuzzy Systems 3(4), Fig. 16", controller=pi)
+        sc = sc.replace(
+            name=ROUGH_PI,
+            description="Mauer 1995 Fig. 16: "
+            + sc.description.split(": ", 1)[1]
+            .replace("fuzzy ABS (fuzzy_mauer)", f"the PI slip controller ({pi['name']})")
+            .replace("Paper: stops in 54 m.", "Paper: stops in 61 m."),
+            follows="Mauer 1995, IEEE Trans. Fuzzy Systems 3(4), Fig. 16",
+            controller=pi,
+        )
     else:
         sc = scenarios.load(name)
     return sc.replace(**over) if over else sc
@@ -107,8 +111,17 @@ def summarise(result: RunResult) -> dict[str, Any]:
     return out
 
 
-def _row(case: str, quantity: str, ours: float, theirs: float | None, unit: str, note: str = "") -> Row:
-    return {"case": case, "quantity": quantity, "ours": ours, "theirs": theirs, "unit": unit, "note": note}
+def _row(
+    case: str, quantity: str, ours: float, theirs: float | None, unit: str, note: str = ""
+) -> Row:
+    return {
+        "case": case,
+        "quantity": quantity,
+        "ours": ours,
+        "theirs": theirs,
+        "unit": unit,
+        "note": note,
+    }
 
 
 def core_rows() -> list[Row]:
@@ -120,56 +133,191 @@ def core_rows() -> list[Row]:
     b_m = run(ROUGH_PI, controller=MAUER_PI)
     c = run(NOISY)
     return [
-        _row("(b) rough, ice 14-26 m: fuzzy", "stopping distance", b_f["stop_m"], PAPER_FUZZY_STOP_M, "m", "Fig. 17"),
-        _row(f"(b) rough, ice 14-26 m: PI ({pi})", "stopping distance", b_p["stop_m"], PAPER_PI_STOP_M, "m", "Fig. 16"),
-        _row("(b) rough: PI (mauer_pi)", "stopping distance", b_m["stop_m"], PAPER_PI_STOP_M, "m",
-             "our PI, tuned on the smooth road"),
-        _row(f"(b) PI ({pi}) minus fuzzy", "stopping distance", b_p["stop_m"] - b_f["stop_m"],
-             PAPER_PI_STOP_M - PAPER_FUZZY_STOP_M, "m", "> 0: fuzzy shorter"),
-        _row("(b) rough: fuzzy", "max slip on ice", b_f["ice_slip_max"], PAPER_ICE_SLIP_MAX, "-", "Fig. 13"),
+        _row(
+            "(b) rough, ice 14-26 m: fuzzy",
+            "stopping distance",
+            b_f["stop_m"],
+            PAPER_FUZZY_STOP_M,
+            "m",
+            "Fig. 17",
+        ),
+        _row(
+            f"(b) rough, ice 14-26 m: PI ({pi})",
+            "stopping distance",
+            b_p["stop_m"],
+            PAPER_PI_STOP_M,
+            "m",
+            "Fig. 16",
+        ),
+        _row(
+            "(b) rough: PI (mauer_pi)",
+            "stopping distance",
+            b_m["stop_m"],
+            PAPER_PI_STOP_M,
+            "m",
+            "our PI, tuned on the smooth road",
+        ),
+        _row(
+            f"(b) PI ({pi}) minus fuzzy",
+            "stopping distance",
+            b_p["stop_m"] - b_f["stop_m"],
+            PAPER_PI_STOP_M - PAPER_FUZZY_STOP_M,
+            "m",
+            "> 0: fuzzy shorter",
+        ),
+        _row(
+            "(b) rough: fuzzy",
+            "max slip on ice",
+            b_f["ice_slip_max"],
+            PAPER_ICE_SLIP_MAX,
+            "-",
+            "Fig. 13",
+        ),
         _row(f"(b) rough: PI ({pi})", "max slip on ice", b_p["ice_slip_max"], None, "-", "Fig. 16"),
         _row("(b) rough: PI (mauer_pi)", "max slip on ice", b_m["ice_slip_max"], None, "-", ""),
-        _row("(b) rough: fuzzy", "max slip on dry (v > 5 m/s)", b_f["dry_slip_max"], 0.20, "-",
-             "Mauer: 'slip variations to 15 and 20 %'"),
-        _row("(a) smooth, ice 14-26 m: fuzzy", "max slip on ice", a["ice_slip_max"], PAPER_ICE_SLIP_MAX, "-", "Fig. 12"),
-        _row("(a) smooth: fuzzy", "time on ice starts", a["ice_t0_s"], PAPER_ICE_T0_S, "s", "ice placed by distance"),
+        _row(
+            "(b) rough: fuzzy",
+            "max slip on dry (v > 5 m/s)",
+            b_f["dry_slip_max"],
+            0.20,
+            "-",
+            "Mauer: 'slip variations to 15 and 20 %'",
+        ),
+        _row(
+            "(a) smooth, ice 14-26 m: fuzzy",
+            "max slip on ice",
+            a["ice_slip_max"],
+            PAPER_ICE_SLIP_MAX,
+            "-",
+            "Fig. 12",
+        ),
+        _row(
+            "(a) smooth: fuzzy",
+            "time on ice starts",
+            a["ice_t0_s"],
+            PAPER_ICE_T0_S,
+            "s",
+            "ice placed by distance",
+        ),
         _row("(a) smooth: fuzzy", "time on ice ends", a["ice_t1_s"], PAPER_ICE_T1_S, "s", ""),
         _row("(a) smooth: fuzzy", "stopping distance", a["stop_m"], None, "m", "not published"),
-        _row("(c) rough + 2 % noise: fuzzy", "stopping distance", c["stop_m"], None, "m",
-             f"Fig. 15 'virtually unaffected'; without noise {b_f['stop_m']:.2f} m"),
-        _row("(c) rough + 2 % noise: fuzzy", "max slip on ice", c["ice_slip_max"], PAPER_ICE_SLIP_MAX, "-", "Fig. 15"),
+        _row(
+            "(c) rough + 2 % noise: fuzzy",
+            "stopping distance",
+            c["stop_m"],
+            None,
+            "m",
+            f"Fig. 15 'virtually unaffected'; without noise {b_f['stop_m']:.2f} m",
+        ),
+        _row(
+            "(c) rough + 2 % noise: fuzzy",
+            "max slip on ice",
+            c["ice_slip_max"],
+            PAPER_ICE_SLIP_MAX,
+            "-",
+            "Fig. 15",
+        ),
     ]
 
 
 def sensitivity_rows() -> list[Row]:
     """Why ours differs: the same comparison with one plant assumption changed at a time."""
     rows: list[Row] = []
-    ice_road = {"type": "patches", "base": "mauer_dry", "patches": [{"x0_m": 14.0, "x1_m": 26.0, "surface": "mauer_ice"}]}
+    ice_road = {
+        "type": "patches",
+        "base": "mauer_dry",
+        "patches": [{"x0_m": 14.0, "x1_m": 26.0, "surface": "mauer_ice"}],
+    }
     cases: list[tuple[str, dict[str, Any]]] = [
         ("servo 22 ms (electric_motor)", {"brakes": {"actuator": "electric_motor"}}),
-        ("road ISO 8608 class B", {"road": {"friction": ice_road,
-                                            "height": {"type": "iso8608", "road_class": "B", "seed": 1, "start_x_m": 2.0}}}),
-        ("road class C seed 2", {"road": {"friction": ice_road,
-                                          "height": {"type": "iso8608", "road_class": "C", "seed": 2, "start_x_m": 2.0}}}),
-        ("dry peak mu 0.9, ice 0.225", {"surfaces": {"mauer_dry": {"model": "magic_formula", "b": 22.6, "c": 1.9, "d": 0.9, "e": 0.97},
-                                                     "mauer_ice": {"model": "magic_formula", "b": 90.5, "c": 1.9, "d": 0.225, "e": 0.97}}}),
+        (
+            "road ISO 8608 class B",
+            {
+                "road": {
+                    "friction": ice_road,
+                    "height": {"type": "iso8608", "road_class": "B", "seed": 1, "start_x_m": 2.0},
+                }
+            },
+        ),
+        (
+            "road class C seed 2",
+            {
+                "road": {
+                    "friction": ice_road,
+                    "height": {"type": "iso8608", "road_class": "C", "seed": 2, "start_x_m": 2.0},
+                }
+            },
+        ),
+        (
+            "dry peak mu 0.9, ice 0.225",
+            {
+                "surfaces": {
+                    "mauer_dry": {
+                        "model": "magic_formula",
+                        "b": 22.6,
+                        "c": 1.9,
+                        "d": 0.9,
+                        "e": 0.97,
+                    },
+                    "mauer_ice": {
+                        "model": "magic_formula",
+                        "b": 90.5,
+                        "c": 1.9,
+                        "d": 0.225,
+                        "e": 0.97,
+                    },
+                }
+            },
+        ),
     ]
     for label, over in cases:
         f = run(ROUGH_FUZZY, **over)
         p = run(ROUGH_PI, **over)
-        rows.append(_row(f"sens. {label}: fuzzy", "stopping distance", f["stop_m"], PAPER_FUZZY_STOP_M, "m",
-                         f"ice slip max {f['ice_slip_max']:.2f}"))
-        rows.append(_row(f"sens. {label}: PI", "stopping distance", p["stop_m"], PAPER_PI_STOP_M, "m",
-                         f"ice slip max {p['ice_slip_max']:.2f}"))
+        rows.append(
+            _row(
+                f"sens. {label}: fuzzy",
+                "stopping distance",
+                f["stop_m"],
+                PAPER_FUZZY_STOP_M,
+                "m",
+                f"ice slip max {f['ice_slip_max']:.2f}",
+            )
+        )
+        rows.append(
+            _row(
+                f"sens. {label}: PI",
+                "stopping distance",
+                p["stop_m"],
+                PAPER_PI_STOP_M,
+                "m",
+                f"ice slip max {p['ice_slip_max']:.2f}",
+            )
+        )
     for seed in (2, 3):
-        c = run(NOISY, controller={"name": "fuzzy_mauer", "params": {"noise_amplitude": 0.02, "noise_seed": seed}})
-        rows.append(_row(f"sens. noise seed {seed}: fuzzy", "stopping distance", c["stop_m"], None, "m",
-                         f"ice slip max {c['ice_slip_max']:.2f}"))
+        c = run(
+            NOISY,
+            controller={
+                "name": "fuzzy_mauer",
+                "params": {"noise_amplitude": 0.02, "noise_seed": seed},
+            },
+        )
+        rows.append(
+            _row(
+                f"sens. noise seed {seed}: fuzzy",
+                "stopping distance",
+                c["stop_m"],
+                None,
+                "m",
+                f"ice slip max {c['ice_slip_max']:.2f}",
+            )
+        )
     return rows
 
 
-def pi_tuning_grid(kps: tuple[float, ...] = (500.0, 1000.0, 2000.0, 4000.0, 8000.0),
-                   tis: tuple[float, ...] = (0.01, 0.02, 0.05, 0.1, 0.2)) -> list[tuple[float, float, float]]:
+def pi_tuning_grid(
+    kps: tuple[float, ...] = (500.0, 1000.0, 2000.0, 4000.0, 8000.0),
+    tis: tuple[float, ...] = (0.01, 0.02, 0.05, 0.1, 0.2),
+) -> list[tuple[float, float, float]]:
     """Stopping distance of ``mauer_pi`` on the smooth road of Fig. 12 for each (Kp, Ti): how its
     defaults were chosen (MauerPiParams docstring). Returns [(kp, ti, stop_m), ...]."""
     out = []
