@@ -972,6 +972,7 @@ class HydraulicUnitNode:
             {"stale_holds": 0, "applied_changes": 0, "combines": 0}
         )
         self._t_start: float | None = None
+        self._t_last: float | None = None
         # The quiet window of the last full update (see update): until t_s reaches _quiet_until, while
         # no command frame has been taken in (view.commands_version == _quiet_cmds) and no combine is
         # due, an update changes nothing but adds _quiet_stale (the wheels held as stale) to stale_holds.
@@ -1058,6 +1059,12 @@ class HydraulicUnitNode:
             if self._quiet_stale:
                 self.counters["stale_holds"] += self._quiet_stale
             return None
+        # the unit's clock never runs back (nor to a non-finite time): every age below is >= 0
+        if self._t_last is not None and not t_s >= self._t_last:
+            t_s = self._t_last
+        elif not math.isfinite(t_s):
+            t_s = 0.0 if self._t_last is None else self._t_last
+        self._t_last = t_s
         if self._t_start is None:
             self._t_start = t_s
         s = self.settings
@@ -1112,7 +1119,11 @@ class HydraulicUnitNode:
         else:
             apply_now = combine_due
             if combine_due:
-                self._coord_out = list(self.coordinator.combine(self._measurements(t_s), eff))
+                try:
+                    self._coord_out = list(self.coordinator.combine(self._measurements(t_s), eff))
+                except Exception:  # noqa: BLE001  (a unit keeps braking: the commands uncombined)
+                    self.counters["coordinator_errors"] += 1
+                    self._coord_out = list(eff)
                 ages = [t_s - tp if tp is not None else INF for tp in self.view.t_pressure.values()]
                 self._coord_in = (tuple(state), tuple(eff), max(ages))
                 self.counters["combines"] += 1

@@ -157,8 +157,24 @@ def _valve_rank(cmd: BrakeCommand) -> int | None:
     return None
 
 
-def _lower(a: BrakeCommand, b: BrakeCommand) -> BrakeCommand:
-    """The command of the two that wants less pressure (select-low)."""
+def _demand_pa(cmd: BrakeCommand, gain_nm_per_pa: float | None) -> float | None:
+    """The wheel pressure [Pa] a demand asks for: a PressureDemand's value, a TorqueDemand's
+    T / k (Li eq. (18), k the wheel's torque gain; None without a positive gain)."""
+    if isinstance(cmd, PressureDemand):
+        return cmd.pressure_pa
+    if isinstance(cmd, TorqueDemand) and gain_nm_per_pa is not None and gain_nm_per_pa > 0.0:
+        return cmd.torque_nm / gain_nm_per_pa
+    return None
+
+
+def _lower(
+    a: BrakeCommand,
+    b: BrakeCommand,
+    gain_a: float | None = None,
+    gain_b: float | None = None,
+) -> BrakeCommand:
+    """The command of the two that wants less pressure (select-low). ``gain_a`` / ``gain_b``
+    [N m/Pa]: the wheels' torque gains, to compare a PressureDemand with a TorqueDemand."""
     if a is None:
         return b  # None lets the driver's full pressure in: anything else is at most as much
     if b is None:
@@ -170,6 +186,14 @@ def _lower(a: BrakeCommand, b: BrakeCommand) -> BrakeCommand:
         return a if a.pressure_pa <= b.pressure_pa else b
     if isinstance(a, TorqueDemand) and isinstance(b, TorqueDemand):
         return a if a.torque_nm <= b.torque_nm else b
+    if ra is None and rb is None:
+        # A PressureDemand against a TorqueDemand: compare in the pressure domain with the torque
+        # gains; without them the two cannot be compared, and HOLD is the choice that neither lets
+        # the pressure rise past either demand nor releases a brake.
+        pa, pb = _demand_pa(a, gain_a), _demand_pa(b, gain_b)
+        if pa is None or pb is None:
+            return HOLD
+        return a if pa <= pb else b
     # A valve command against a demand: a hold or dump wins (it stops the rise at once), an
     # increase loses to the demand (which at most lets the pressure rise to its value).
     valve, demand = (a, b) if ra is not None else (b, a)
@@ -186,12 +210,17 @@ class AbsCoordinator(Coordinator):
     and below ``gma_detect_ratio`` times it, marks a split-mu stop at time t_d.
 
     Once armed, the difference p_h - p_l may be at most
-    ``allowed = min(gma_max_dp, gma_initial_dp + gma_dp_rate (t - t_d))``. Valve commands and None
-    of h: above ``allowed + gma_band`` h dumps, between ``allowed`` and that h holds, below
+    ``allowed = max(0, min(gma_max_dp, gma_initial_dp + gma_dp_rate (t - t_d)))``. Valve commands
+    and None of h: above ``allowed + gma_band`` h dumps, between ``allowed`` and that h holds, below
     ``allowed`` an increase becomes pulsed increase / hold. A PressureDemand of h is capped at
     p_l + allowed; a TorqueDemand at ``torque_gain_nm_per_pa[h] (p_l + allowed)`` (Li eq. (18)),
     when the unit is given its brake calibration (else torque demands pass GMA unchanged). A hold
     or dump of h's own controller always passes: the coordinator only ever lowers pressure.
+    Select-low of a PressureDemand against a TorqueDemand compares p with T / k (the rear torque
+    gains); without the calibration it gives HOLD (see ``_lower``).
+
+    ``combine`` raises on no sequence of commands and times (a unit must not stop braking because
+    its coordinator failed).
 
     ``period_s`` [s] is the control period at which ``combine`` is called (it counts the GMA
     pulses). ``params`` may also be a controller family's params: then its ``period_s`` is taken
@@ -273,7 +302,9 @@ class AbsCoordinator(Coordinator):
             if self.split_mu_since_s is not None:
                 self._limit(t, measurements, out)
         if p.select_low_rear:
-            low = _lower(out[2], out[3])
+            g = self.torque_gain_nm_per_pa
+            gains = (g[2], g[3]) if g is not None and len(g) >= 4 else (None, None)
+            low = _lower(out[2], out[3], *gains)
             out[2] = out[3] = low
         return out
 
@@ -285,12 +316,14 @@ class AbsCoordinator(Coordinator):
         assert h is not None and self.split_mu_since_s is not None
         p_h, p_l = measurements[h].wheel_pressure_pa, measurements[1 - h].wheel_pressure_pa
         grown = p.gma_initial_dp_bar + p.gma_dp_rate_bar_per_s * (t - self.split_mu_since_s)
-        allowed = min(p.gma_max_dp_bar, grown) * BAR_PA
+        # never negative (a clock that steps back before the arming time): a cap below p_l would
+        # ask for less than the low-mu wheel has, and a negative demand is no command at all
+        allowed = max(0.0, min(p.gma_max_dp_bar, grown)) * BAR_PA
         cmd = out[h]
         rank = _valve_rank(cmd)
         if rank is None:
             # A demand controller: cap its demand instead of switching valves.
-            cap = p_l + allowed
+            cap = max(0.0, p_l) + allowed
             if isinstance(cmd, PressureDemand) and cmd.pressure_pa > cap:
                 out[h] = PressureDemand(pressure_pa=cap)
                 self.gma_active[h] = True

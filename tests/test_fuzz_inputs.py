@@ -49,15 +49,6 @@ XFAIL = {
         "log",
         "foreign MCAP",
     ): "ValueError 'too few samples to plot' from abs_mj/report.py:write_report",
-    ("frames", "mixed command kinds at the unit"): "TypeError in controllers/coordinator.py:_lower",
-    (
-        "frames",
-        "known: rear PressureDemand + TorqueDemand",
-    ): "TypeError in controllers/coordinator.py:_lower",
-    (
-        "frames",
-        "known: negative TorqueDemand, clock back",
-    ): "ParameterError from TorqueDemand in controllers/coordinator.py:_limit",
 }
 
 
