@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from abs_mj import __version__
-from abs_mj.errors import AbsMjError
+from abs_mj.errors import AbsMjError, UsageError
 
 
 def _jsonable(x: Any) -> Any:
@@ -175,6 +175,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+REPORT_MARKER = ".abs-mj-report"
+"""A report folder holds this file, so that a second report may replace the first."""
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from abs_mj import report
     from abs_mj.log import read_run
@@ -185,7 +189,14 @@ def _cmd_report(args: argparse.Namespace) -> int:
         if args.out
         else Path(args.log).with_suffix("").with_name(Path(args.log).stem + "-report")
     )
+    marker = out / REPORT_MARKER
+    if out.is_dir() and any(out.iterdir()) and not marker.exists() and not args.force:
+        raise UsageError(
+            f"--out: {out} holds files that abs-mj report did not write; give a new or empty "
+            f"folder, or --force to write into it anyway"
+        )
     rep = report.write_report(log, out, video=args.video, fps=args.fps)
+    marker.write_text(f"written by abs-mj report from {args.log}\n")
     print(rep.summary)
     print()
     for f in rep.files:
@@ -320,7 +331,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every abs-mj command (the docs' examples are checked against it)."""
     parser = argparse.ArgumentParser(
         prog="abs-mj", description="Headless multibody ABS testbed on MuJoCo."
     )
@@ -402,6 +414,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fps", type=_positive_int, default=25, help="video frame rate (default 25)")
     p.add_argument(
         "--allow-truncated", action="store_true", help="report what an incomplete log holds"
+    )
+    p.add_argument(
+        "--force", action="store_true", help="write into a folder that holds other files too"
     )
     p.set_defaults(fn=_cmd_report)
     p = sub.add_parser("info", help="what a run log holds (topics, metadata, completeness)")
@@ -490,6 +505,11 @@ def main(argv: list[str] | None = None) -> int:
         "its options, e.g. --seconds 2 --repeat 3, pass through)",
     )
     p.set_defaults(fn=_cmd_bench, rest=[])
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
     # The bench's own arguments (--seconds 2 --repeat 3 ...; see benchmarks/bench.py) pass through
     # in order: argparse's REMAINDER does not take options after a sub-command.
     args, extra = parser.parse_known_args(argv)
