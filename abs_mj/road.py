@@ -110,17 +110,50 @@ def _real(
     return v
 
 
+ROAD_EXTENT_M = 10_000.0
+"""Largest |x| or |y| of a friction boundary [m]: a braking run covers at most a few hundred
+metres (the drawn road ends at 2 km), so a boundary 10 km out is a typo."""
+CELL_MIN_M = 0.5
+"""Smallest checkerboard cell [m]: the drawn road (up to 2 km x 30 m) then stays below
+``_MAX_ZONE_CELLS`` cells; friction that varies on a shorter scale than a few contact-patch
+lengths (~0.15 m each) is a rough surface, not a checkerboard."""
+
+
+MAX_SURFACE_NAME = 100
+"""Longest surface name (a name is a key of [surfaces], not free text)."""
+
+
+def _position(owner: object, name: str, *, infinite_ok: bool = False) -> float:
+    """A friction boundary [m]: finite (or +-inf with ``infinite_ok``) and within
+    +-ROAD_EXTENT_M."""
+    v = _real(owner, name, finite=not infinite_ok)
+    if math.isfinite(v) and abs(v) > ROAD_EXTENT_M:
+        raise _FieldError(
+            type(owner).__name__,
+            name,
+            f"must lie within +-{ROAD_EXTENT_M:g} m{' (or be +-inf)' if infinite_ok else ''}, "
+            f"got {v!r}",
+        )
+    return v
+
+
 def _surface(owner: object, name: str) -> str:
     cls = type(owner).__name__
     value = getattr(owner, name)
     # The plant maps names to tyre models and owns the list of valid names; here only the shape of
     # a name is checked, so a typo surfaces when the plant looks it up.
-    if not isinstance(value, str) or not value.strip() or value != value.strip():
+    if (
+        not isinstance(value, str)
+        or not value.strip()
+        or value != value.strip()
+        or len(value) > MAX_SURFACE_NAME
+    ):
+        shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
         raise _FieldError(
             cls,
             name,
-            f"must be a surface name (non-empty string without surrounding "
-            f"spaces, e.g. 'dry_asphalt', 'ice'), got {value!r}",
+            f"must be a surface name (non-empty string of at most {MAX_SURFACE_NAME} characters "
+            f"without surrounding spaces, e.g. 'dry_asphalt', 'ice'), got {shown}",
         )
     return value
 
@@ -275,7 +308,7 @@ class SplitMu(_FrictionBase):
 
     def __post_init__(self) -> None:
         self._set_surfaces([_surface(self, "left"), _surface(self, "right")])
-        _real(self, "y_split_m")
+        _position(self, "y_split_m")
         object.__setattr__(self, "_i_left", self._index(self.left))
         object.__setattr__(self, "_i_right", self._index(self.right))
 
@@ -302,7 +335,7 @@ class MuJump(_FrictionBase):
 
     def __post_init__(self) -> None:
         self._set_surfaces([_surface(self, "before"), _surface(self, "after")])
-        _real(self, "x_jump_m")
+        _position(self, "x_jump_m")
         object.__setattr__(self, "_i_before", self._index(self.before))
         object.__setattr__(self, "_i_after", self._index(self.after))
 
@@ -330,7 +363,7 @@ class Patch:
     def __post_init__(self) -> None:
         _surface(self, "surface")
         for nm in ("x0_m", "x1_m", "y0_m", "y1_m"):
-            _real(self, nm, finite=False)
+            _position(self, nm, infinite_ok=True)
         if not self.x0_m < self.x1_m:
             raise _FieldError("Patch", "x1_m", f"must be > x0_m = {self.x0_m!r}, got {self.x1_m!r}")
         if not self.y0_m < self.y1_m:
@@ -411,10 +444,11 @@ class Checkerboard(_FrictionBase):
 
     def __post_init__(self) -> None:
         self._set_surfaces([_surface(self, "a"), _surface(self, "b")])
-        _real(self, "cell_x_m", lo=0.0, lo_open=True)
-        _real(self, "cell_y_m", lo=0.0, lo_open=True)
-        _real(self, "x0_m")
-        _real(self, "y0_m")
+        for nm in ("cell_x_m", "cell_y_m"):
+            _real(self, nm, lo=0.0, lo_open=True)
+            _real(self, nm, lo=CELL_MIN_M, hi=ROAD_EXTENT_M)
+        _position(self, "x0_m")
+        _position(self, "y0_m")
         object.__setattr__(self, "_i_a", self._index(self.a))
         object.__setattr__(self, "_i_b", self._index(self.b))
 
@@ -429,7 +463,9 @@ class Checkerboard(_FrictionBase):
             k1 = math.floor((hi - origin) / cell)
             if k1 - k0 > _MAX_ZONE_CELLS:
                 raise ParameterError(
-                    f"zones: more than {_MAX_ZONE_CELLS} checkerboard cells; draw a smaller area"
+                    f"zones: checkerboard cell_x_m = {self.cell_x_m:g}, cell_y_m = "
+                    f"{self.cell_y_m:g} give more than {_MAX_ZONE_CELLS} cells over the drawn "
+                    f"area; use larger cells or draw a smaller area"
                 )
             return [origin + k * cell for k in range(k0, k1 + 1)]
 
@@ -459,7 +495,7 @@ class TimeSwitch(_FrictionBase):
 
     def __post_init__(self) -> None:
         self._set_surfaces([_surface(self, "before"), _surface(self, "after")])
-        _real(self, "t_switch_s")
+        _real(self, "t_switch_s", lo=0.0, hi=600.0)  # the sim's max_time_s range
         object.__setattr__(self, "_i_before", self._index(self.before))
         object.__setattr__(self, "_i_after", self._index(self.after))
 

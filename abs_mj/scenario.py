@@ -152,6 +152,13 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
         ),
     },
 }
+# fields whose 0 means "the model's value" and whose other values must lie in a physical range:
+# a quarter of a car or light truck (Yi 2002, Li 2020: 400 kg) and a wheel with its tyre and brake
+# disc (passenger cars 0.6-1.5 kg m^2; Li 2020, Yi 2002: 1.0)
+ZERO_OR_RANGE: dict[tuple[str, str], tuple[float, float]] = {
+    ("vehicle", "quarter_mass_kg"): (10.0, 2000.0),
+    ("vehicle", "wheel_inertia_kgm2"): (0.05, 10.0),
+}
 TOP_LEVEL = {"name": str, "description": str, "follows": str, "tags": list}
 SECTIONS = (
     "vehicle",
@@ -168,6 +175,15 @@ SECTIONS = (
 )
 
 
+def _short(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` cut to ``limit`` characters, so a message stays one short line."""
+    try:
+        text = repr(value)
+    except (RecursionError, ValueError):  # a 1000-deep list, a > 4300-digit integer
+        return f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _type_name(t: Any) -> str:
     if t is _NUM:
         return "number"
@@ -180,16 +196,18 @@ def _check_value(where: str, key: str, value: Any, spec: tuple[Any, Any, Any, st
     typ, _, allowed, _ = spec
     ok = isinstance(value, typ) and not (typ in (_NUM, int) and isinstance(value, bool))
     if not ok:
-        raise ScenarioError(f"{where}.{key}: expected a {_type_name(typ)}, got {value!r}")
+        raise ScenarioError(f"{where}.{key}: expected a {_type_name(typ)}, got {_short(value)}")
     if isinstance(allowed, tuple) and allowed and isinstance(allowed[0], str):
         if value not in allowed:
             raise ScenarioError(
-                f"{where}.{key}: {value!r} is not allowed; allowed: {list(allowed)}"
+                f"{where}.{key}: {_short(value)} is not allowed; allowed: {list(allowed)}"
             )
     elif isinstance(allowed, tuple):
         lo, hi = allowed
         if not (math.isfinite(value) and lo <= value <= hi):
-            raise ScenarioError(f"{where}.{key}: {value!r} is out of range; allowed: [{lo}, {hi}]")
+            raise ScenarioError(
+                f"{where}.{key}: {_short(value)} is out of range; allowed: [{lo}, {hi}]"
+            )
     return float(value) if typ is _NUM else value
 
 
@@ -220,7 +238,20 @@ class Scenario:
         for key, typ in TOP_LEVEL.items():
             if key in data and not isinstance(data[key], typ):
                 raise ScenarioError(
-                    f"{source}: {key}: expected a {_type_name(typ)}, got {data[key]!r}"
+                    f"{source}: {key}: expected a {_type_name(typ)}, got {_short(data[key])}"
+                )
+        tags = data.get("tags", ())
+        for i, tag in enumerate(tags):
+            if not isinstance(tag, str):
+                raise ScenarioError(
+                    f"{source}: tags[{i}]: expected a string (tags are a flat array of "
+                    f"strings), got {_short(tag)}"
+                )
+        for key in ("road", "surfaces", "brakes", "can"):
+            if key in data and not isinstance(data[key], Mapping):
+                raise ScenarioError(
+                    f"{source}: {key}: expected a table ([{key}] or {key} = {{...}}), "
+                    f"got {_short(data[key])}"
                 )
         if "name" not in data:
             raise ScenarioError(f"{source}: missing field 'name'")
@@ -239,6 +270,12 @@ class Scenario:
                     raise ScenarioError(f"{where}.{key}: unknown field; allowed: {sorted(specs)}")
             for key, spec in specs.items():
                 out[key] = _check_value(where, key, given[key], spec) if key in given else spec[1]
+                lo_hi = ZERO_OR_RANGE.get((section, key))
+                if lo_hi and out[key] != 0.0 and not lo_hi[0] <= out[key] <= lo_hi[1]:
+                    raise ScenarioError(
+                        f"{where}.{key}: {out[key]!r} is out of range; allowed: 0 (the model's "
+                        f"value) or [{lo_hi[0]}, {lo_hi[1]}]"
+                    )
             config[section] = out
         if "road" not in data:
             raise ScenarioError(f"{source}: missing section [road] (needs road.friction)")
@@ -250,7 +287,7 @@ class Scenario:
             name=data["name"],
             description=data.get("description", ""),
             follows=data.get("follows", ""),
-            tags=tuple(data.get("tags", ())),
+            tags=tuple(tags),
             config=config,
             source=source,
         )
@@ -259,12 +296,34 @@ class Scenario:
     def from_file(cls, path: str | Path) -> Scenario:
         path = Path(path)
         try:
-            with path.open("rb") as fh:
-                data = tomllib.load(fh)
+            raw = path.read_bytes()
         except FileNotFoundError:
             raise ScenarioError(f"{path}: no such scenario file") from None
+        except IsADirectoryError:
+            raise ScenarioError(f"{path}: is a directory; expected a TOML scenario file") from None
+        except OSError as exc:
+            why = exc.strerror or type(exc).__name__
+            raise ScenarioError(f"{path}: cannot read the scenario file: {why}") from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            line = raw.count(b"\n", 0, exc.start) + 1
+            raise ScenarioError(
+                f"{path}: not UTF-8 text: byte {exc.start} (line {line}) is "
+                f"{raw[exc.start : exc.start + 1]!r}; TOML files must be UTF-8"
+            ) from None
+        try:
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+        except RecursionError:
+            raise ScenarioError(
+                f"{path}: not a usable TOML file: arrays or tables nested too deep"
+            ) from None
+        except ValueError as exc:  # integers over sys.get_int_max_str_digits() digits
+            raise ScenarioError(
+                f"{path}: not a usable TOML file: {str(exc).split(';')[0]}"
+            ) from None
         return cls.from_mapping(data, source=str(path))
 
     def to_mapping(self) -> dict[str, Any]:
@@ -300,9 +359,12 @@ def _dataclass_section(section: str, given: Mapping[str, Any], where: str) -> di
         if key not in allowed:
             raise ScenarioError(f"{where}.{key}: unknown field; allowed: {sorted(allowed)}")
         if not isinstance(value, _NUM) or isinstance(value, bool):
-            raise ScenarioError(f"{where}.{key}: expected a number, got {value!r}")
+            raise ScenarioError(f"{where}.{key}: expected a number, got {_short(value)}")
     try:
         cls(**given)
     except ParameterError as exc:
-        raise ScenarioError(f"{where}: {exc}") from None
+        field_name = getattr(exc, "field", None)
+        if field_name is None:
+            raise ScenarioError(f"{where}: {exc}") from None
+        raise ScenarioError(f"{where}.{field_name}: {getattr(exc, 'reason', exc)}") from None
     return {k: float(v) for k, v in given.items()}

@@ -32,8 +32,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from abs_mj.errors import check_fields
 from abs_mj.tyre import FrictionModel, combined_mu, initial_slope, peak
+from abs_mj.validation import check_range
 
 
 @dataclass(frozen=True)
@@ -65,18 +65,47 @@ class TyreParams:
     """t_p [m]: aligning moment Mz = -t_p Fy."""
 
     def __post_init__(self) -> None:
-        check_fields(
-            self,
-            section="tyre",
-            positive=(
-                "unloaded_radius_m",
-                "vertical_stiffness_n_per_m",
-                "relaxation_long_m",
-                "relaxation_lat_m",
-                "low_speed_mps",
-                "rolling_resistance_omega_radps",
-            ),
-        )
+        _check_ranges(self, "tyre", TYRE_RANGES)
+
+
+# field -> (lo, hi, unit): what real passenger-car and light-truck tyres span, with a margin, and
+# every value the registered scenarios and the seed papers' quarter cars use (docs/scenarios.md
+# lists the sources: Gillespie 1992, Wong 2008, Pacejka 2012, ETRTO sizes).
+TYRE_RANGES: dict[str, tuple[float, float, str]] = {
+    # ETRTO passenger to light-truck sizes: 0.25-0.45 m; the papers' quarter cars use 0.30-0.33 m
+    "unloaded_radius_m": (0.15, 0.6, "m"),
+    # Gillespie 1992 / Pacejka 2012: 150-400 kN/m for inflated passenger and light-truck tyres
+    "vertical_stiffness_n_per_m": (2e4, 2e6, "N/m"),
+    # a carcass is lightly damped: a few hundred N s/m (Pacejka 2012 sec. 9.2)
+    "vertical_damping_ns_per_m": (0.0, 1e4, "N s/m"),
+    # Pacejka 2012 sec. 7.2: sigma_x ~ 0.1-0.5 R0, sigma_y ~ 0.5-1.5 R0; quarter cars: 0.02 m
+    "relaxation_long_m": (0.01, 2.0, "m"),
+    "relaxation_lat_m": (0.01, 2.0, "m"),
+    # Pacejka 2012 sec. 8.6.3: the low-speed treatment is for walking pace and below
+    "low_speed_mps": (0.05, 5.0, "m/s"),
+    "low_speed_damping_s_per_m": (0.0, 100.0, "s/m"),
+    # Gillespie 1992 ch. 4 / Wong 2008 sec. 1.2: 0.008-0.035 (car tyres, asphalt to gravel)
+    "rolling_resistance": (0.0, 0.05, ""),
+    "rolling_resistance_omega_radps": (0.01, 10.0, "rad/s"),
+    # Kiencke & Nielsen 2005 sec. 7.2: k_s of order 1 (lateral slip weighs like longitudinal)
+    "lateral_factor": (0.0, 2.0, ""),
+    # Pacejka 2012 sec. 3.2: t_p is a fraction of the contact half-length (< ~0.1 m)
+    "pneumatic_trail_m": (0.0, 0.1, "m"),
+}
+# c_aero = rho Cd A / 2: 0.3-0.6 kg/m for cars, up to ~4 kg/m for a truck (rho 1.2, Cd 0.6,
+# A 10 m^2; Wong 2008 sec. 3.2); c_visc: the papers have none (0), a linear term that large would
+# already be ~10 % of the braking force at 30 m/s on a car
+AERO_RANGES: dict[str, tuple[float, float, str]] = {
+    "c_aero_kg_per_m": (0.0, 5.0, "kg/m"),
+    "c_visc_ns_per_m": (0.0, 500.0, "N s/m"),
+}
+
+
+def _check_ranges(obj: object, section: str, ranges: dict[str, tuple[float, float, str]]) -> None:
+    """Every field of ``obj`` inside its physical range (ParameterError naming ``section.field``,
+    the range and the value, with ``field`` and ``reason`` for the scenario's message)."""
+    for name, (lo, hi, unit) in ranges.items():
+        check_range(section, name, getattr(obj, name), lo, hi, unit)
 
 
 @dataclass(frozen=True)
@@ -224,7 +253,7 @@ class AeroParams:
     c_visc_ns_per_m: float = 0.0
 
     def __post_init__(self) -> None:
-        check_fields(self, section="aero")
+        _check_ranges(self, "aero", AERO_RANGES)
 
 
 def drag_force(a: AeroParams, *, speed_mps: float) -> float:

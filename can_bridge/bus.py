@@ -19,6 +19,7 @@ from typing import Any
 import can
 
 from abs_mj.can_bridge.config import BusSettings
+from abs_mj.errors import ScenarioError
 
 
 class Frame(can.Message):
@@ -86,17 +87,33 @@ def new_channel_name() -> str:
     return f"{CHANNEL_PREFIX}{os.getpid()}-{next(_counter)}"
 
 
+class BusConfig(dict):
+    """The ``can.Bus`` keyword arguments, with ``where`` the settings came from (for errors)."""
+
+    where: str = "can.bus"
+
+
 def resolve_config(settings: BusSettings, *, channel: str | None) -> dict[str, Any]:
-    """The ``can.Bus`` keyword arguments for ``settings`` (``channel`` overrides an empty one)."""
+    """The ``can.Bus`` keyword arguments for ``settings`` (``channel`` overrides an empty one).
+    Raises ScenarioError naming ``settings.where`` and the field when they cannot work."""
+    where = settings.where
     given: dict[str, Any] = dict(settings.options)
     if settings.interface:
         given["interface"] = settings.interface
     if settings.channel:
         given["channel"] = settings.channel
+    cfg = BusConfig()
+    cfg.where = where
     if settings.python_can_config:
-        cfg: dict[str, Any] = dict(can.util.load_config(config=given))
+        try:
+            cfg.update(can.util.load_config(config=given))
+        except (can.CanError, ValueError, OSError) as exc:
+            raise ScenarioError(
+                f"{where}.python_can_config: python-can's configuration gives no usable bus: "
+                f"{_short(exc)}; set bus.interface and bus.channel"
+            ) from None
     else:
-        cfg = given
+        cfg.update(given)
     interface = cfg.get("interface") or "virtual"
     cfg["interface"] = interface
     if interface == "virtual":
@@ -108,11 +125,17 @@ def resolve_config(settings: BusSettings, *, channel: str | None) -> dict[str, A
         cfg.setdefault("bitrate", settings.bitrate)
         if not cfg.get("channel"):
             if channel is None:
-                raise can.CanInterfaceNotImplementedError(
-                    f"interface {interface!r} needs a channel (can.bus.channel or python-can's config)"
+                raise ScenarioError(
+                    f"{where}.channel: interface {interface!r} needs a channel (bus.channel or "
+                    f"python-can's configuration)"
                 )
             cfg["channel"] = channel
     return cfg
+
+
+def _short(exc: BaseException, limit: int = 160) -> str:
+    text = f"{type(exc).__name__}: {exc}".splitlines()[0] if str(exc) else type(exc).__name__
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def open_bus(
@@ -122,7 +145,16 @@ def open_bus(
     kw = dict(config)
     if receive_own_messages:
         kw["receive_own_messages"] = True
-    bus = can.Bus(**kw)
+    try:
+        bus = can.Bus(**kw)
+    except (can.CanError, ImportError, OSError, ValueError, TypeError) as exc:
+        # a missing driver or device, a bad channel or option: the bus settings' fault, not a bug
+        where = getattr(config, "where", "can.bus")
+        raise ScenarioError(
+            f"{where}: cannot open interface {kw.get('interface')!r} channel "
+            f"{str(kw.get('channel'))[:60]!r}: {_short(exc)}; check bus.interface, bus.channel "
+            f"and bus.options"
+        ) from None
     _open[id(bus)] = (bus, role)
     return bus
 

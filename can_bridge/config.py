@@ -93,6 +93,8 @@ class BusSettings:
     python_can_config: bool = False
     rx_timeout_s: float = 0.05
     options: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    where: str = field(default="can.bus", compare=False, repr=False)
+    """Where the settings came from ("my.toml: can.bus"), for errors raised when the bus opens."""
 
 
 @dataclass(frozen=True)
@@ -352,6 +354,9 @@ def _bus(where: str, spec: Any) -> BusSettings:
             )
     elif kw.get("python_can_config", False):
         kw["interface"] = ""  # let python-can's configuration choose
+    interface = kw.get("interface", "virtual")
+    if interface and interface != "virtual":
+        _check_backend(where, interface, kw.get("channel", ""), kw.get("python_can_config", False))
     if "options" in kw:
         opts = kw["options"]
         if not isinstance(opts, Mapping):
@@ -367,8 +372,75 @@ def _bus(where: str, spec: Any) -> BusSettings:
                 raise ScenarioError(
                     f"{where}.options.{k}: expected a number, string or boolean, got {v!r}"
                 )
+        if opts.get("receive_own_messages", False) is not False:
+            raise ScenarioError(
+                f"{where}.options.receive_own_messages: must be false (or left out); the "
+                f"lockstep exchange counts on each node not hearing its own frames"
+            )
+        if interface in ("virtual", "") and opts.get("fd", False) is not False:
+            raise ScenarioError(
+                f"{where}.options.fd: must be false (or left out) on the virtual bus: the DBC "
+                f"holds classic CAN frames only"
+            )
         kw["options"] = MappingProxyType(dict(opts))
-    return BusSettings(**kw)
+    return BusSettings(**kw, where=where)
+
+
+def _check_backend(where: str, interface: str, channel: str, from_config: bool) -> None:
+    """What can be told on any machine before the bus opens: a channel is given (or may come from
+    python-can's configuration). A missing driver or device fails when the bus opens
+    (``bus.open_bus`` names the settings then)."""
+    if not channel and not from_config:
+        raise ScenarioError(
+            f'{where}.channel: interface {interface!r} needs a channel (e.g. "can0"), or '
+            f"python_can_config = true to take it from python-can's configuration"
+        )
+
+
+def log_suffixes() -> list[str]:
+    """The file suffixes python-can's ``can.Logger`` writes here (with its plugins; ``.mf4``
+    only with asammdf installed), each also with ``.gz`` (compressed)."""
+    import importlib.util
+
+    from can.io import logger as can_logger
+
+    can_logger._update_writer_plugins()  # writers that plugins add, as can.Logger does
+    out = sorted(can_logger.MESSAGE_WRITERS)
+    if ".mf4" in out and importlib.util.find_spec("asammdf") is None:
+        out.remove(".mf4")
+    return out
+
+
+def _check_log_file(where: str, value: str) -> None:
+    """``log_file``: a file name python-can can write, in a folder that exists (a relative path
+    is relative to the folder the run starts in)."""
+    import os
+    from pathlib import Path
+
+    shown = value if len(value) <= 60 else value[:57] + "..."
+    if any(ord(c) < 32 for c in value) or value.endswith(("/", os.sep)):
+        raise ScenarioError(
+            f"{where}: {shown!r} is not a file name (control characters or a trailing '/')"
+        )
+    path = Path(value)
+    if len(os.fsencode(value)) > 4000 or any(len(os.fsencode(p)) > 255 for p in path.parts):
+        raise ScenarioError(
+            f"{where}: {shown!r} is too long (at most 255 bytes a name, 4000 bytes in all)"
+        )
+    suffixes = [x.lower() for x in path.suffixes]
+    if suffixes and suffixes[-1] == ".gz":
+        suffixes.pop()
+    allowed = log_suffixes()
+    if not suffixes or suffixes[-1] not in allowed:
+        raise ScenarioError(
+            f"{where}: {shown!r} has no CAN log suffix python-can writes; allowed: "
+            f"{allowed} (each also with .gz)"
+        )
+    folder = path.parent
+    if not folder.is_dir():
+        raise ScenarioError(f"{where}: folder {str(folder)[:60]!r} does not exist")
+    if path.is_dir():
+        raise ScenarioError(f"{where}: {shown!r} is a folder; name a file in it")
 
 
 def _window(where: str, key: str, start: float, end: float) -> None:
@@ -488,6 +560,8 @@ def validate(spec: Mapping[str, Any], *, where: str = "can") -> CanConfig:
     if spec is None:
         spec = {}
     kw = _table(where, spec, _TOP)
+    if kw.get("log_file"):
+        _check_log_file(f"{where}.log_file", kw["log_file"])
     if "bus" in kw:
         kw["bus"] = _bus(f"{where}.bus", kw["bus"])
     if "sensor" in kw:

@@ -136,6 +136,17 @@ def test_full_section():
             "can.controllers.fl.params.pressure: unknown parameter",
         ),
         ({"controllers": {"fl": 3}}, "x.toml: can.controllers.fl: expected a controller name"),
+        ({"log_file": "nofolder/x/can.asc"}, "x.toml: can.log_file: folder 'nofolder/x' does not"),
+        ({"log_file": "can.xyz"}, "x.toml: can.log_file: 'can.xyz' has no CAN log suffix"),
+        ({"log_file": "can"}, "allowed: ['.asc', '.blf'"),
+        ({"log_file": "can.asc/"}, "x.toml: can.log_file: 'can.asc/' is not a file name"),
+        ({"log_file": "x" * 300 + ".asc"}, "is too long (at most 255 bytes a name"),
+        ({"bus": {"interface": "socketcan"}}, "x.toml: can.bus.channel: interface 'socketcan'"),
+        (
+            {"bus": {"options": {"receive_own_messages": True}}},
+            "x.toml: can.bus.options.receive_own_messages: must be false",
+        ),
+        ({"bus": {"options": {"fd": True}}}, "x.toml: can.bus.options.fd: must be false"),
     ],
 )
 def test_rejections_name_where_field_and_allowed(spec, needle):
@@ -203,3 +214,27 @@ def test_can_scenario_files_validate():
 def test_api_surface():
     assert callable(can_bridge.validate) and callable(can_bridge.make_control_path)
     assert can_bridge.DBC_PATH.name == "abs_mj.dbc" and can_bridge.DBC_PATH.exists()
+
+
+def test_log_file_suffixes_and_folders(tmp_path):
+    assert validate({"log_file": str(tmp_path / "can.blf.gz")}).log_file.endswith(".gz")
+    with pytest.raises(ScenarioError, match="is a folder"):
+        (tmp_path / "d.asc").mkdir()
+        validate({"log_file": str(tmp_path / "d.asc")})
+    assert ".asc" in can_bridge.config.log_suffixes()
+
+
+def test_a_bus_that_cannot_open_names_the_settings():
+    """A device missing on this machine fails when the bus opens, as a ScenarioError naming the
+    file and the settings (never python-can's own exception)."""
+    from abs_mj.can_bridge.bus import open_bus, resolve_config
+
+    cfg = validate(
+        {"bus": {"interface": "socketcan", "channel": "nosuchcan9"}}, where="x.toml: can"
+    )
+    bus_cfg = resolve_config(cfg.bus, channel=None)
+    with pytest.raises(ScenarioError) as exc:
+        open_bus(bus_cfg, role="test")
+    msg = str(exc.value)
+    assert msg.startswith("x.toml: can.bus: cannot open interface 'socketcan'"), msg
+    assert "nosuchcan9" in msg and len(msg) < 400

@@ -18,28 +18,6 @@ FRAMES = 20_000
 
 # category -> why it fails today (exception, where raised)
 XFAIL = {
-    ("scenario", "invalid UTF-8"): "UnicodeDecodeError from tomllib.load in Scenario.from_file",
-    (
-        "scenario",
-        "integer > 4300 digits",
-    ): "ValueError (int digit limit) from tomllib in Scenario.from_file",
-    ("scenario", "deep nesting"): "RecursionError from tomllib in Scenario.from_file",
-    (
-        "scenario",
-        "[can] log_file",
-    ): "the CAN log file is opened at run start (can_bridge/path.py:_open)",
-    (
-        "scenario",
-        "[can] bus",
-    ): "CanInterfaceNotImplementedError from can_bridge/bus.py:resolve_config",
-    (
-        "scenario",
-        "section not a table",
-    ): "TypeError / ValueError from dict() on road, surfaces, brakes, can in Scenario.from_mapping",
-    (
-        "scenario",
-        "odd paths",
-    ): "a binary file: UnicodeDecodeError from tomllib.load in Scenario.from_file",
     (
         "log",
         "tampered abs-mj log",

@@ -124,7 +124,7 @@ def test_user_file_loads_and_runs(tmp_path):
             "pressure_bar",
             "[0, 250]",
         ),
-        ("[tyre]\nrelaxation_long_m = -1\n", "tyre", "> 0"),
+        ("[tyre]\nrelaxation_long_m = -1\n", "tyre.relaxation_long_m", "[0.01, 2] m"),
         ("[brakes]\ndead_time_s = 5\n", "brakes.dead_time_s", ""),
         ("colour = 'red'\n", "colour", "allowed"),
     ],
@@ -245,3 +245,104 @@ def test_a_rollover_stops_the_run_with_a_clear_error():
     r = Simulation(sc, observers=[CurbTrip()]).run()
     assert r.error and "rolled over" in r.error
     assert r.signals["t_s"][-1] > 1.0 and np.all(np.diff(r.signals["t_s"]) > 0)
+
+
+def _bad_file(tmp_path, data: bytes) -> str:
+    """The message of the ScenarioError the file ``data`` gives (it must give one)."""
+    path = tmp_path / "bad.toml"
+    path.write_bytes(data)
+    with pytest.raises(ScenarioError) as exc:
+        scenarios.load(path)
+    msg = str(exc.value)
+    assert msg.count(str(path)) == 1 and len(msg) < 400, msg
+    return msg
+
+
+def test_unreadable_files_give_one_clear_message(tmp_path):
+    msg = _bad_file(tmp_path, b'name = "a"\n# caf\xc3(\n')
+    assert "not UTF-8 text: byte 16 (line 2)" in msg
+    assert "nested too deep" in _bad_file(tmp_path, b"x = " + b"[" * 1000 + b"]" * 1000)
+    assert "4300 digits" in _bad_file(tmp_path, b"x = " + b"9" * 5000)
+    with pytest.raises(ScenarioError, match="is a directory"):
+        scenarios.load(tmp_path)
+    loop = tmp_path / "loop.toml"
+    loop.symlink_to(loop)
+    with pytest.raises(ScenarioError, match=r"loop.toml: cannot read the scenario file: "):
+        scenarios.load(loop)
+
+
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("road = -1.0\n", "road: expected a table ([road] or road = {...}), got -1.0"),
+        ("brakes = 'x'\n", "brakes: expected a table"),
+        ("can = 3\n", "can: expected a table"),
+        ("surfaces = []\n", "surfaces: expected a table"),
+        ("tags = [[1]]\n", "tags[0]: expected a string"),
+        ("tags = ['a', 2]\n", "tags[1]: expected a string"),
+    ],
+)
+def test_sections_must_be_tables(tmp_path, text, needle):
+    msg = _bad_file(tmp_path, ('name = "a"\n' + text).encode())
+    assert needle in msg, msg
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        ("[tyre]\nrolling_resistance = 250\n", "tyre.rolling_resistance: must be a number in [0, "),
+        ("[tyre]\nunloaded_radius_m = 0.01\n", "tyre.unloaded_radius_m: must be a number in [0.15"),
+        ("[tyre]\nvertical_stiffness_n_per_m = 1e15\n", "tyre.vertical_stiffness_n_per_m"),
+        ("[aero]\nc_aero_kg_per_m = 1e6\n", "aero.c_aero_kg_per_m: must be a number in [0, 5]"),
+        ("[vehicle]\nquarter_mass_kg = 1e-9\n", "vehicle.quarter_mass_kg: 1e-09 is out of range"),
+        ("[vehicle]\nwheel_inertia_kgm2 = 0.001\n", "allowed: 0 (the model's value) or [0.05, 10"),
+    ],
+)
+def test_physical_ranges(tmp_path, extra, needle):
+    base = GOOD.replace("[vehicle]\ninitial_speed_kmh = 80\n", "")
+    msg = _bad_file(tmp_path, (base + extra).encode())
+    assert needle in msg, msg
+
+
+@pytest.mark.parametrize(
+    "friction, needle",
+    [
+        (
+            "{type = 'mu_jump', before = 'ice', after = 'snow', x_jump_m = -1e308}",
+            "road.friction.x_jump_m: must lie within +-10000 m",
+        ),
+        (
+            "{type = 'checkerboard', a = 'ice', b = 'snow', cell_x_m = 1e-6, cell_y_m = 1.0}",
+            "road.friction.cell_x_m: must be >= 0.5",
+        ),
+        (
+            "{type = 'patches', base = 'ice', patches = [{x0_m = 0.0, x1_m = 2e4, "
+            "surface = 'snow'}]}",
+            "road.friction.patches[0].x1_m: must lie within +-10000 m (or be +-inf)",
+        ),
+        (
+            "{type = 'split_mu', left = 'ice', right = 'snow', y_split_m = 1e5}",
+            "road.friction.y_split_m: must lie within",
+        ),
+        ("{type = 'uniform', surface = '" + "x" * 300 + "'}", "at most 100 characters"),
+    ],
+)
+def test_road_geometry_ranges(tmp_path, friction, needle):
+    text = f'name = "a"\n[road]\nfriction = {friction}\n'
+    msg = _bad_file(tmp_path, text.encode())
+    assert needle in msg, msg
+
+
+def test_docs_state_the_physical_ranges():
+    """docs/scenarios.md gives every tyre and aero field's range, as the code checks it."""
+    from abs_mj.tyre_force import AERO_RANGES, TYRE_RANGES
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "scenarios.md").read_text()
+    rows = {
+        line.split("|")[1].strip().strip("`"): line
+        for line in text.splitlines()
+        if line.startswith("| `")
+    }
+    for name, (lo, hi, _) in {**TYRE_RANGES, **AERO_RANGES}.items():
+        assert name in rows, f"docs/scenarios.md has no range row for {name}"
+        assert f"{lo:g}" in rows[name] and f"{hi:g}" in rows[name], rows[name]
