@@ -7,8 +7,10 @@ names)::
     enabled = false            # run the controllers over the bus (the run loop decides)
     pace_realtime = false      # pace the simulation to the wall clock (for a real bus)
     log_file = ""              # write all CAN traffic with python-can's can.Logger (.asc, .blf, ...)
-    fallback_scope = "all"     # "all": one wheel's lasting fault -> conventional braking on all
-                               # wheels (production ABS switched off); "wheel": only that wheel
+    fallback_scope = "axle"    # "axle": one wheel's lasting fault -> conventional braking on that
+                               # wheel; a rear wheel (select-low) follows its partner's ABS
+                               # command; "wheel": only that wheel, driver's pressure; "all":
+                               # every wheel (production ABS switched off)
 
     [can.bus]                  # passed to can.Bus(**can.util.load_config(config=...))
     interface = "virtual"      # any of can.VALID_INTERFACES ("" with python_can_config: from there)
@@ -33,6 +35,8 @@ names)::
     command_stale_s = 0.0      # a command older than this is held (valve commands -> HOLD);
                                # 0: 1.5 controller periods
     command_timeout_s = 0.05   # no command for this long -> conventional braking, lamp on
+    stale_hold_max_s = 0.05    # a held (stale) command lets the driver's pressure in (None) after
+                               # this long, lamp on, until a fresh frame (the detection window)
 
     [can.controller]           # calibration of every controller node
     latency_s = 0.0            # control instant -> command frame on the bus
@@ -115,6 +119,9 @@ class HydraulicUnitSettings:
     command_stale_s: float = 0.0
     """0: 1.5 controller periods."""
     command_timeout_s: float = 0.05
+    stale_hold_max_s: float = 0.05
+    """A command held without a new frame keeps a wheel below the driver's pressure at most this
+    long [s] (then None until a fresh frame; min with command_timeout_s)."""
 
 
 @dataclass(frozen=True)
@@ -191,7 +198,7 @@ class CanConfig:
     enabled: bool = False
     pace_realtime: bool = False
     log_file: str = ""
-    fallback_scope: str = "all"
+    fallback_scope: str = "axle"
     bus: BusSettings = BusSettings()
     sensor: SensorSettings = SensorSettings()
     hydraulic_unit: HydraulicUnitSettings = HydraulicUnitSettings()
@@ -238,6 +245,7 @@ _HU = {
     "latency_s": (_NUM, (0.0, 1.0)),
     "command_stale_s": (_NUM, (0.0, 10.0)),
     "command_timeout_s": (_NUM, (1e-4, 10.0)),
+    "stale_hold_max_s": (_NUM, (1e-4, 10.0)),
 }
 _CTRL = {
     "latency_s": (_NUM, (0.0, 1.0)),
@@ -277,7 +285,7 @@ _TOP = {
     "enabled": (_BOOL, None),
     "pace_realtime": (_BOOL, None),
     "log_file": (_STR, None),
-    "fallback_scope": (_STR, ("all", "wheel")),
+    "fallback_scope": (_STR, ("axle", "wheel", "all")),
     "bus": ("section", None),
     "sensor": ("section", None),
     "hydraulic_unit": ("section", None),

@@ -78,10 +78,109 @@ DEFAULT_NOMINAL_RADIUS_M = 0.316
 
 
 def hold_of(cmd: BrakeCommand) -> BrakeCommand:
-    """A command repeated without fresh data: valve commands become HOLD, demands stay."""
-    if isinstance(cmd, (ValveCommand, ValveMode)):
-        return HOLD
-    return cmd
+    """A command repeated without fresh data: HOLD, whatever it was (a valve command, or a pressure
+    or torque demand, which may ask for less than the wheel has: repeated, it would keep dumping on
+    data that went missing); None (the driver's pressure) stays None."""
+    if cmd is None:
+        return None
+    return HOLD
+
+
+class PressureEstimate:
+    """A wheel's brake pressure [Pa] inferred from valve timing: what a unit without a (working)
+    pressure reading knows. Between two calls the command in force drives Li et al. 2020
+    eq. (17) (the valve law of :class:`abs_mj.brakes.hydraulics.HydraulicModulator`, nominal
+    :class:`abs_mj.brakes.params.ModulatorParams`), solved exactly over the interval:
+
+    * inlet open (None, INCREASE, a demand above the pressure): d(pm - pw)/dt = -a_i (pm - pw)^n_i;
+    * outlet open (DECREASE, a demand below): d(pw - p0)/dt = -a_d (pw - p0)^n_d;
+    * HOLD: unchanged, except that the check valve returns fluid above the inlet pressure.
+
+    pm is the last master pressure heard (for a rear wheel an upper bound of its proportioned
+    inlet). The model's dead time and the real wheel's scatter are not known: it is an estimate,
+    re-synchronised to every reading that comes in. A TorqueDemand is converted with the wheel's
+    torque gain (Li eq. (18)) when known, else treated as HOLD.
+    """
+
+    __slots__ = ("pressure_pa", "t_s", "_ai", "_ni", "_ad", "_nd", "_p0", "_band", "_check")
+
+    def __init__(self, params: Any = None) -> None:
+        from abs_mj.brakes.params import ModulatorParams
+
+        p = ModulatorParams() if params is None else params
+        self._ai, self._ni = p.increase_coeff, p.increase_exponent
+        self._ad, self._nd = p.decrease_coeff, p.decrease_exponent
+        self._p0 = p.reservoir_pressure_pa
+        self._band = p.demand_band_pa
+        self._check = p.check_valve
+        self.pressure_pa = self._p0
+        self.t_s: float | None = None
+
+    def sync(self, t_s: float, pressure_pa: float) -> None:
+        """A reading came in: the estimate is the reading."""
+        self.pressure_pa = max(float(pressure_pa), self._p0)
+        self.t_s = t_s
+
+    def _inlet(self, p: float, pm: float, dt: float) -> float:
+        e = pm - p
+        if e == 0.0:
+            return p
+        q = 1.0 - self._ni
+        x = (abs(e) / BAR_PA) ** q - self._ai * q * dt  # Li eq. (17), integrated over dt
+        if x <= 0.0:
+            return pm
+        d = x ** (1.0 / q) * BAR_PA
+        return pm - d if e > 0.0 else pm + d
+
+    def _outlet(self, p: float, dt: float) -> float:
+        e = p - self._p0
+        if e <= 0.0:
+            return self._p0
+        q = 1.0 - self._nd
+        x = (e / BAR_PA) ** q - self._ad * q * dt  # Li eq. (17), integrated over dt
+        return self._p0 + x ** (1.0 / q) * BAR_PA if x > 0.0 else self._p0
+
+    def advance(
+        self,
+        t_s: float,
+        command: BrakeCommand,
+        master_pa: float,
+        torque_gain_nm_per_pa: float | None = None,
+    ) -> float:
+        """Move the estimate to ``t_s`` [s] under ``command`` (in force since the last call) with
+        the inlet at ``master_pa`` [Pa]; returns the estimate [Pa]."""
+        t0, self.t_s = self.t_s, t_s
+        dt = 0.0 if t0 is None else t_s - t0
+        if not dt > 0.0 or not math.isfinite(dt) or not math.isfinite(master_pa):
+            return self.pressure_pa
+        p, pm = self.pressure_pa, max(master_pa, self._p0)
+        target: float | None = None
+        if isinstance(command, PressureDemand):
+            target = command.pressure_pa
+        elif isinstance(command, TorqueDemand) and torque_gain_nm_per_pa:
+            target = command.torque_nm / torque_gain_nm_per_pa
+        if command is None or is_increase(command):
+            p = self._inlet(p, pm, dt)
+        elif target is not None and math.isfinite(target):
+            if p < target - self._band and p < pm:
+                p = min(self._inlet(p, pm, dt), target)
+            elif p > target + self._band or target <= self._p0 < p:
+                p = max(self._outlet(p, dt), target)
+        elif is_release(command):
+            p = self._outlet(p, dt)
+        if self._check and p > pm:
+            p = self._inlet(p, pm, dt)
+        self.pressure_pa = max(p, self._p0)
+        return self.pressure_pa
+
+
+def is_increase(cmd: BrakeCommand) -> bool:
+    """True for a valve command that opens the inlet (INCREASE)."""
+    if isinstance(cmd, ValveCommand):
+        return cmd.mode == ValveMode.INCREASE
+    if isinstance(cmd, ValveMode):
+        return cmd == ValveMode.INCREASE
+    return False
 
 
 def is_release(cmd: BrakeCommand) -> bool:
@@ -301,6 +400,7 @@ class BusView:
         "counter_jump",
         "invalid_value",
         "remote_or_error",
+        "fd_frame",
         "frames_lost",
         "sna",
         "implausible",
@@ -375,6 +475,7 @@ class BusView:
         is_extended_id: bool = False,
         is_remote_frame: bool = False,
         is_error_frame: bool = False,
+        is_fd: bool = False,
     ) -> str | None:
         """Check one received frame; return its message name if accepted, else None."""
         self.counters["rx_frames"] += 1
@@ -382,6 +483,10 @@ class BusView:
         try:
             if is_remote_frame or is_error_frame:
                 self._count("remote_or_error", None)
+                return None
+            if is_fd:  # the DBC's frames are classic CAN: an FD frame is none of them
+                known = None if is_extended_id else self.codec.name_of(arbitration_id)
+                self._count("fd_frame", known)
                 return None
             if not is_extended_id:
                 known = self._ignored_ids.get(arbitration_id)
@@ -496,6 +601,7 @@ class BusView:
                 is_extended_id=bool(msg.is_extended_id),
                 is_remote_frame=bool(msg.is_remote_frame),
                 is_error_frame=bool(msg.is_error_frame),
+                is_fd=bool(getattr(msg, "is_fd", False)),
             )
             if name is not None and on_accepted is not None:
                 on_accepted(name)
@@ -645,6 +751,7 @@ class ControllerNode:
         self.decisions: list[tuple[float, bool, bool, BrakeCommand]] = []
         self._t_start: float | None = None
         self._pressure_warned = False
+        self._p_est = PressureEstimate()
 
     # -- receive ------------------------------------------------------------------------------------
     def receive(self, msg: can.Message, t_s: float) -> None:
@@ -655,6 +762,7 @@ class ControllerNode:
             is_extended_id=bool(msg.is_extended_id),
             is_remote_frame=bool(msg.is_remote_frame),
             is_error_frame=bool(msg.is_error_frame),
+            is_fd=bool(getattr(msg, "is_fd", False)),
         )
 
     def poll(self, t_s: float) -> int:
@@ -691,6 +799,8 @@ class ControllerNode:
         n_valid = sum(1 for w in self.wheels if view.wheel_ok(w, t_s))
         if own.t_good is not None and n_valid < min(s.min_reference_wheels, len(self.wheels)):
             return FaultCode.REFERENCE_SPEED
+        if getattr(self.estimator, "lost", False):
+            return FaultCode.REFERENCE_SPEED  # v_ref may be far too high: slip would be wrong
         return FaultCode.NONE
 
     def control(self, t_s: float) -> BrakeCommand:
@@ -742,14 +852,25 @@ class ControllerNode:
                 t_s, "degraded", FaultCode.ACCEL_TIMEOUT, "reference speed without accelerometer"
             )
         tp = view.t_pressure[self.wheel]
-        if (
-            (tp is None or t_s - tp > self.settings.pressure_timeout_s + EPS)
-            and not self._pressure_warned
-            and t_s - self._t_start > self.settings.pressure_timeout_s + EPS
-        ):  # type: ignore[operator]
-            self._pressure_warned = True
-            self.degraded.add(FaultCode.PRESSURE_TIMEOUT)
-            self._event(t_s, "degraded", FaultCode.PRESSURE_TIMEOUT, "last pressure reading kept")
+        stale_p = (
+            tp is None or t_s - tp > self.settings.pressure_timeout_s + EPS
+        ) and t_s - self._t_start > self.settings.pressure_timeout_s + EPS  # type: ignore[operator]
+        if stale_p:
+            if not self._pressure_warned:
+                self._pressure_warned = True
+                self.degraded.add(FaultCode.PRESSURE_TIMEOUT)
+                self._event(
+                    t_s,
+                    "degraded",
+                    FaultCode.PRESSURE_TIMEOUT,
+                    "no pressure reading: valve-model estimate from the node's own commands",
+                )
+            # the node's own commands drive the estimate (what the unit applied may differ by the
+            # coordinator's changes: the estimate is the best the node knows)
+            pressure = self._p_est.advance(t_s, self.command, view.master_pa[self.wheel])
+        else:
+            pressure = view.pressure_pa[self.wheel]
+            self._p_est.sync(t_s, pressure)
         t_data = own.t_good
         assert t_data is not None and own.value_mps is not None
         ref = self.estimator.update(
@@ -765,7 +886,7 @@ class ControllerNode:
             longitudinal_accel_mps2=ax if ax is not None else (view.accel_x or 0.0),
             master_pressure_pa=view.master_pa[self.wheel],
             vehicle_speed_mps=None,
-            wheel_pressure_pa=view.pressure_pa[self.wheel],
+            wheel_pressure_pa=pressure,
             true_optimal_slip=None,
         )
 
@@ -907,6 +1028,10 @@ class HydraulicUnitNode:
         self.settings = settings
         self.view_settings = view_settings
         self.command_stale_s = list(command_stale_s)
+        self._hold_max_s = min(
+            getattr(settings, "stale_hold_max_s", settings.command_timeout_s),
+            settings.command_timeout_s,
+        )
         self.coordinator = coordinator
         self.fallback_scope = fallback_scope
         self.nominal_radius_m = nominal_radius_m
@@ -957,12 +1082,23 @@ class HydraulicUnitNode:
         n = len(self.wheels)
         self.fallback = [False] * n
         self.fault_codes = [0] * n
+        """Per wheel: the code of its fallback (0: none)."""
+        self.degraded_codes = [0] * n
+        """Per wheel: the first fault the unit works around without a fallback (0: none)."""
+        self.pressure_age_s = [INF] * n
+        """Age [s] of each wheel's last pressure reading at the last control instant."""
+        self.pressure_estimated = [False] * n
+        """True where the reading is older than the pressure timeout: the valve model is used."""
+        self._p_est = [PressureEstimate() for _ in range(n)]
+        self._stale_driver = [False] * n
+        self._pressure_lost = [False] * n
         self.applied: list[BrakeCommand] = [None] * n
         self._coord_out: list[BrakeCommand] = [None] * n
-        self._coord_in: tuple[tuple[str, ...], tuple[BrakeCommand, ...], float] = (
+        self._coord_in: tuple[tuple[str, ...], tuple[BrakeCommand, ...], float, tuple[str, ...]] = (
             ("none",) * n,
             (None,) * n,
             INF,
+            ("measured",) * n,
         )
         self._pending: list[int | None] = [None] * n
         self.warning_lamp = False
@@ -988,6 +1124,7 @@ class HydraulicUnitNode:
             is_extended_id=bool(msg.is_extended_id),
             is_remote_frame=bool(msg.is_remote_frame),
             is_error_frame=bool(msg.is_error_frame),
+            is_fd=bool(getattr(msg, "is_fd", False)),
         )
         if name is not None:
             self._accepted(name)
@@ -1019,7 +1156,9 @@ class HydraulicUnitNode:
             sig[f"ACTIVE_{w.upper()}"] = int(i is not None and self.applied[i] is not None)
             sig[f"FALLBACK_{w.upper()}"] = int(i is not None and self.fallback[i])
         sig["WARNING_LAMP"] = int(self.warning_lamp)
-        sig["FAULT_CODE"] = next((c for c in self.fault_codes if c), 0)
+        sig["FAULT_CODE"] = next((c for c in self.fault_codes if c), 0) or next(
+            (c for c in self.degraded_codes if c), 0
+        )
         self.port.send(dbc.ABS_STATUS, sig, t_s)
 
     # -- commands -------------------------------------------------------------------------------------
@@ -1043,6 +1182,28 @@ class HydraulicUnitNode:
             self.warning_lamp = True
             self.warning_lamp_t_s = t_s
 
+    def _event(self, i: int, t_s: float, kind: str, code: int, detail: str) -> None:
+        self.events.append(
+            {
+                "t_s": t_s,
+                "node": "hu",
+                "wheel": self.wheels[i],
+                "kind": kind,
+                "code": code,
+                "fault": FaultCode.name(code),
+                "detail": detail,
+            }
+        )
+
+    def _degrade(self, i: int, t_s: float, code: int, detail: str) -> None:
+        """A fault the unit works around (the wheel keeps its ABS): fault code and lamp."""
+        if not self.degraded_codes[i]:
+            self.degraded_codes[i] = code
+        self._event(i, t_s, "degraded", code, detail)
+        if not self.warning_lamp:
+            self.warning_lamp = True
+            self.warning_lamp_t_s = t_s
+
     def update(self, t_s: float, *, combine_due: bool) -> list[BrakeCommand] | None:
         """The commands for the brake model at ``t_s`` (None: unchanged since the last call).
 
@@ -1052,7 +1213,7 @@ class HydraulicUnitNode:
         (The other frames it hears matter only to the coordinator's combine.)"""
         if (
             t_s < self._quiet_until
-            and (not combine_due or self.coordinator is None)
+            and not combine_due
             and self.view.commands_version == self._quiet_cmds
             and self.audit is None
         ):
@@ -1095,14 +1256,30 @@ class HydraulicUnitNode:
                     i, t_s, FaultCode.COMMAND_TIMEOUT, f"no command frame for {age:.3f} s"
                 )
                 continue
-            if age > self.command_stale_s[i] + EPS:
+            if age > self._hold_max_s + EPS:
+                # held for the whole detection window: the driver's pressure until a fresh frame
+                eff[i] = None
+                state[i] = "stale"
+                if not self._stale_driver[i]:
+                    self._stale_driver[i] = True
+                    self._degrade(
+                        i,
+                        t_s,
+                        FaultCode.COMMAND_TIMEOUT,
+                        f"no command frame for {age:.3f} s: driver's pressure",
+                    )
+            elif age > self.command_stale_s[i] + EPS:
                 eff[i] = hold_of(st.command)
                 state[i] = "stale"
                 self.counters["stale_holds"] += 1
                 stale.append(i)
-            else:
+            elif st.fresh:
                 eff[i] = st.command
-                state[i] = "fresh" if st.fresh else "held_by_node"
+                state[i] = "fresh"
+                self._stale_driver[i] = False
+            else:  # the node repeated its command without fresh data: never a release or a demand
+                eff[i] = hold_of(st.command)
+                state[i] = "held_by_node"
         if self.fallback_scope == "all" and any(self.fallback) and not all(self.fallback):
             first = next(j for j in range(n) if self.fallback[j])
             for i in range(n):
@@ -1112,6 +1289,8 @@ class HydraulicUnitNode:
                     FaultCode.PARTNER_FALLBACK,
                     f"fallback_scope = all (wheel {self.wheels[first]} fell back)",
                 )
+        if combine_due:
+            self._track_pressures(t_s)
         input_age = 0.0
         if self.coordinator is None:
             out = eff
@@ -1120,26 +1299,50 @@ class HydraulicUnitNode:
             apply_now = combine_due
             if combine_due:
                 try:
-                    self._coord_out = list(self.coordinator.combine(self._measurements(t_s), eff))
+                    combined = list(self.coordinator.combine(self._measurements(t_s), eff))
+                    if len(combined) != n:
+                        raise ValueError(f"{len(combined)} commands for {n} wheels")
                 except Exception:  # noqa: BLE001  (a unit keeps braking: the commands uncombined)
                     self.counters["coordinator_errors"] += 1
-                    self._coord_out = list(eff)
-                ages = [t_s - tp if tp is not None else INF for tp in self.view.t_pressure.values()]
-                self._coord_in = (tuple(state), tuple(eff), max(ages))
+                    combined = list(eff)
+                for i in range(n):
+                    # a wheel without a fresh command of its own is never dumped by the coordinator
+                    # (e.g. select-low copying the partner's DECREASE onto a stale rear wheel)
+                    if state[i] != "fresh" and is_release(combined[i]):
+                        combined[i] = HOLD
+                self._coord_out = combined
+                ages = [
+                    0.0 if self.pressure_estimated[j] else self.pressure_age_s[j] for j in range(n)
+                ]
+                self._coord_in = (
+                    tuple(state),
+                    tuple(eff),
+                    max(ages),
+                    tuple("estimated" if e else "measured" for e in self.pressure_estimated),
+                )
                 self.counters["combines"] += 1
             out = list(self._coord_out)
-            state, eff, input_age = self._coord_in  # what the applied commands were combined from
+            state, eff, input_age, _ = self._coord_in  # what the applied commands came from
+        axle = self._axle_partner()
         for i in range(n):
             if self.fallback[i]:
-                out[i] = None
+                j = axle.get(i)
+                # scope "axle": a rear wheel that lost its own data keeps the partner's ABS
+                # command (select-low on the one sensor left), not the driver's full pressure
+                out[i] = out[j] if j is not None and not self.fallback[j] else None
         if apply_now and self.on_applied is not None:
             for i, src in enumerate(self._pending):
                 if src is not None:
                     self.on_applied(self.wheels[i], src, t_s)
                     self._pending[i] = None
         if self.audit is not None:
+            source = (
+                self._coord_in[3]
+                if self.coordinator is not None
+                else tuple("estimated" if e else "measured" for e in self.pressure_estimated)
+            )
             self.audit.append(
-                (t_s, tuple(state), tuple(eff), tuple(out), tuple(self.fallback), input_age)
+                (t_s, tuple(state), tuple(eff), tuple(out), tuple(self.fallback), input_age, source)
             )
         elif self.fast_path:
             self._quiet_until = (
@@ -1186,6 +1389,8 @@ class HydraulicUnitNode:
                 return -INF  # (update falls back at once on such a frame: not reached)
             else:
                 t = st.t_rx + s.command_timeout_s + EPS
+                if not t_s - st.t_rx > self._hold_max_s + EPS:
+                    t = min(t, st.t_rx + self._hold_max_s + EPS)
                 if (
                     not t_s - st.t_rx > self.command_stale_s[i] + EPS
                 ):  # update's own test: not yet stale
@@ -1202,7 +1407,7 @@ class HydraulicUnitNode:
         if self.estimator is not None and speeds:
             ref = self.estimator.update(t_s=t_s, wheel_speeds_mps=speeds, accel_mps2=ax)
         out = []
-        for w in self.wheels:
+        for i, w in enumerate(self.wheels):
             wd = view.wheel[w]
             out.append(
                 WheelMeasurement(
@@ -1214,11 +1419,73 @@ class HydraulicUnitNode:
                     longitudinal_accel_mps2=ax if ax is not None else 0.0,
                     master_pressure_pa=view.master_pa[w],
                     vehicle_speed_mps=None,
-                    wheel_pressure_pa=view.pressure_pa[w],
+                    wheel_pressure_pa=self.wheel_pressure_pa(i),
                     true_optimal_slip=None,
                 )
             )
         return out
+
+    def wheel_pressure_pa(self, i: int) -> float:
+        """Wheel i's pressure [Pa] as the unit uses it: the reading while it is no older than the
+        pressure timeout, else the valve-model estimate (:class:`PressureEstimate`)."""
+        if self.pressure_estimated[i]:
+            return self._p_est[i].pressure_pa
+        return self.view.pressure_pa[self.wheels[i]]
+
+    def _master_pa(self) -> float:
+        """The driver's master pressure [Pa]: that of the newest pressure frame of any wheel
+        (every BRAKE_PRESSURE frame carries it)."""
+        view = self.view
+        best, t_best = 0.0, -INF
+        for w in self.wheels:
+            tp = view.t_pressure[w]
+            if tp is not None and tp > t_best:
+                best, t_best = view.master_pa[w], tp
+        return best
+
+    def _track_pressures(self, t_s: float) -> None:
+        """Ages of the pressure readings at a control instant. A reading older than 1.5 pressure
+        periods (one frame missed) is replaced by the valve-model estimate, propagated from the
+        last reading with the commands applied since; older than the pressure timeout, the lamp
+        goes on (PRESSURE_TIMEOUT)."""
+        timeout = self.view_settings.pressure_timeout_s
+        stale_after = min(1.5 * self.settings.pressure_period_s, timeout)
+        gains = getattr(self.coordinator, "torque_gain_nm_per_pa", None)
+        master = self._master_pa()
+        for i, w in enumerate(self.wheels):
+            tp = self.view.t_pressure[w]
+            age = INF if tp is None else max(0.0, t_s - tp)
+            self.pressure_age_s[i] = age
+            est = self._p_est[i]
+            if age <= stale_after + EPS:
+                if self.pressure_estimated[i]:
+                    self.pressure_estimated[i] = False
+                est.sync(t_s, self.view.pressure_pa[w])
+                continue
+            if tp is None and t_s - self._t_start <= timeout + EPS:  # type: ignore[operator]
+                est.sync(t_s, 0.0)  # no reading yet at the start of a run: nothing is missing
+                continue
+            self.pressure_estimated[i] = True
+            if age > timeout + EPS and not self._pressure_lost[i]:
+                self._pressure_lost[i] = True
+                self.counters["pressure_timeouts"] += 1
+                self._degrade(
+                    i,
+                    t_s,
+                    FaultCode.PRESSURE_TIMEOUT,
+                    f"no pressure reading for {age:.3f} s: valve-model estimate",
+                )
+            gain = gains[i] if gains is not None and i < len(gains) else None
+            est.advance(t_s, self.applied[i], master, gain)
+
+    def _axle_partner(self) -> dict[int, int]:
+        """Scope "axle": rear wheel -> its partner (only with the coordinator's select-low)."""
+        if self.fallback_scope != "axle" or self.coordinator is None or len(self.wheels) != 4:
+            return {}
+        params = getattr(self.coordinator, "params", None)
+        if not getattr(params, "select_low_rear", False):
+            return {}
+        return {2: 3, 3: 2}
 
     def report(self) -> dict[str, Any]:
         return {
@@ -1226,7 +1493,12 @@ class HydraulicUnitNode:
             "rx_by_message": {k: dict(v) for k, v in self.view.by_message.items()},
             "node": dict(self.counters),
             "fallback": dict(zip(self.wheels, self.fallback)),
-            "fault_codes": {w: FaultCode.name(c) for w, c in zip(self.wheels, self.fault_codes)},
+            "fault_codes": {
+                w: FaultCode.name(c or d)
+                for w, c, d in zip(self.wheels, self.fault_codes, self.degraded_codes)
+            },
+            "degraded": {w: FaultCode.name(d) for w, d in zip(self.wheels, self.degraded_codes)},
+            "pressure_estimated": dict(zip(self.wheels, self.pressure_estimated)),
             "warning_lamp": self.warning_lamp,
             "warning_lamp_t_s": self.warning_lamp_t_s,
             "tx": dict(self.port.sent),

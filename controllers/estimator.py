@@ -65,6 +65,14 @@ class ReferenceSpeedParams:
     and wheel-hop ripple (10-15 Hz) without lagging the ~0.3 s pedal apply noticeably."""
     use_accelerometer: bool = True
     """False: slope limits from ``max_decel_mps2`` / ``max_rise_mps2`` alone (cars without one)."""
+    track_band: float = 0.1
+    """Lost-track test: a wheel within ``track_band`` v_ref + ``track_band_mps`` below v_ref [-]
+    still confirms it (the fastest wheel of an ABS stop comes back that close every cycle)."""
+    track_band_mps: float = 0.5
+    """The fixed part of the lost-track band [m/s]."""
+    lost_after_s: float = 0.5
+    """v_ref has lost track when no valid wheel confirmed it for this long [s] (v_ref then follows
+    only the accelerometer's slope, which a skidding or yawing car makes too shallow)."""
 
     def __post_init__(self) -> None:
         o = "ReferenceSpeedParams"
@@ -73,6 +81,9 @@ class ReferenceSpeedParams:
         check_range(o, "max_rise_mps2", self.max_rise_mps2, 0.0, 30.0)
         check_range(o, "accel_filter_s", self.accel_filter_s, 0.0, 1.0)
         check_bool(o, "use_accelerometer", self.use_accelerometer)
+        check_range(o, "track_band", self.track_band, 0.0, 1.0)
+        check_range(o, "track_band_mps", self.track_band_mps, 0.0, 50.0)
+        check_range(o, "lost_after_s", self.lost_after_s, 0.01, 100.0)
 
 
 class ReferenceSpeedEstimator:
@@ -105,7 +116,11 @@ class ReferenceSpeedEstimator:
         self.accel_filtered_mps2 = 0.0
         self.all_wheels_slipping = False
         """True when the last update was bounded below, i.e. the wheels fell faster than the car can."""
+        self.lost = False
+        """True once no wheel has confirmed v_ref for ``lost_after_s`` (latched until reset): v_ref
+        may then be far above the vehicle's speed, and a controller would dump on it."""
         self._t: float | None = None
+        self._t_confirmed: float | None = None
 
     def update(
         self, *, t_s: float, wheel_speeds_mps: Sequence[float], accel_mps2: float | None
@@ -128,6 +143,7 @@ class ReferenceSpeedEstimator:
         if self.speed_mps is None or self._t is None:
             self.speed_mps = max(v_max, 0.0)
             self._t = float(t_s)
+            self._t_confirmed = float(t_s)
             self.accel_filtered_mps2 = float(accel_mps2) if have_acc else 0.0
             self.all_wheels_slipping = False
             return self.speed_mps
@@ -151,6 +167,12 @@ class ReferenceSpeedEstimator:
         self.all_wheels_slipping = v_max < lower
         v_new = lower if v_max < lower else (upper if v_max > upper else v_max)
         self.speed_mps = v_new if v_new > 0.0 else 0.0
+        # lost track: every wheel (and so the accelerometer's slope, which alone moved v_ref) has
+        # disagreed with v_ref for longer than the deepest slip of an ABS cycle lasts
+        if v_max >= self.speed_mps * (1.0 - p.track_band) - p.track_band_mps:
+            self._t_confirmed = self._t
+        elif self._t_confirmed is not None and self._t - self._t_confirmed > p.lost_after_s:
+            self.lost = True
         return self.speed_mps
 
 
