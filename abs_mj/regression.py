@@ -7,6 +7,11 @@ file is the review of a physics or controller change.
 
 Cases are tiered: ``quick`` cases run in the default test run; ``full`` cases (the long matrix) run
 with ``pytest -m slow``.
+
+A metric that a perturbation far below any physical meaning changes beyond its tolerance is
+chaotic (a wheel hovering at the lock threshold, say): ``--update`` measures every case twice,
+the second time with the initial speed raised by ``PERTURBATION_KMH``, and marks such metrics
+``chaotic`` in the file; the check reports them but does not compare them.
 """
 
 from __future__ import annotations
@@ -82,12 +87,20 @@ def default_cases() -> list[Case]:
     return cases
 
 
-def measure(case: Case) -> dict[str, float]:
-    """Run one case and return the regression metrics."""
+PERTURBATION_KMH = 1e-9
+"""Raise of the initial speed [km/h] of the chaos screen: a nanometre per second."""
+
+
+def measure(case: Case, *, perturbed: bool = False) -> dict[str, float]:
+    """Run one case and return the regression metrics (``perturbed``: with the initial speed
+    raised by PERTURBATION_KMH)."""
     from abs_mj import scenarios
     from abs_mj.sim import Simulation
 
     sc = scenarios.load(case.scenario).replace(controller={"name": case.controller, "params": {}})
+    if perturbed:
+        v0 = sc.config["vehicle"]["initial_speed_kmh"]
+        sc = sc.replace(vehicle={"initial_speed_kmh": v0 + PERTURBATION_KMH})
     r = Simulation(sc).run()
     if r.error:
         raise RuntimeError(f"{case.key}: run failed: {r.error}")
@@ -108,32 +121,49 @@ def load_baselines(path: Path = BASELINE_FILE) -> dict[str, Any]:
     return json.loads(path.read_text())
 
 
+def _outside(a: Any, b: Any, tol: dict[str, float]) -> str | None:
+    """Why b is not a within tolerance (None: it is). JSON stores a NaN (the stopping distance
+    of a run that did not stop) as null."""
+    a = math.nan if a is None else float(a)
+    b = math.nan if b is None else float(b)
+    if not (math.isfinite(a) and math.isfinite(b)):
+        same = (math.isnan(a) and math.isnan(b)) or a == b
+        return None if same else f"old {a}, new {b} (one is not finite)"
+    allowed = max(tol["abs"], tol["rel"] * abs(a))
+    if abs(b - a) > allowed:
+        return (
+            f"old {a:.4f}, new {b:.4f}, tolerance +-{allowed:.4f} "
+            f"(rel {tol['rel']}, abs {tol['abs']})"
+        )
+    return None
+
+
 def compare(
     key: str,
-    old: dict[str, float],
+    old: dict[str, Any],
     new: dict[str, float],
     tolerances: dict[str, dict[str, float]] = TOLERANCES,
 ) -> list[str]:
-    """Messages for every metric outside its tolerance (empty: the case passes)."""
+    """Messages for every metric outside its tolerance (empty: the case passes); the metrics the
+    baseline marks ``chaotic`` are not compared."""
     problems = []
+    chaotic = set(old.get("chaotic", ()))
     for metric, tol in tolerances.items():
-        if metric not in old:
+        if metric not in old or metric in chaotic:
             continue
-        # JSON stores a NaN (e.g. the stopping distance of a run that did not stop) as null
-        a = math.nan if old[metric] is None else float(old[metric])
-        b = math.nan if new[metric] is None else float(new[metric])
-        if not (math.isfinite(a) and math.isfinite(b)):
-            same = (math.isnan(a) and math.isnan(b)) or a == b
-            if not same:
-                problems.append(f"{key}: {metric}: old {a}, new {b} (one is not finite)")
-            continue
-        allowed = max(tol["abs"], tol["rel"] * abs(a))
-        if abs(b - a) > allowed:
-            problems.append(
-                f"{key}: {metric}: old {a:.4f}, new {b:.4f}, tolerance +-{allowed:.4f} "
-                f"(rel {tol['rel']}, abs {tol['abs']})"
-            )
+        why = _outside(old[metric], new[metric], tol)
+        if why is not None:
+            problems.append(f"{key}: {metric}: {why}")
     return problems
+
+
+def chaotic_metrics(
+    nominal: dict[str, float],
+    perturbed: dict[str, float],
+    tolerances: dict[str, dict[str, float]] = TOLERANCES,
+) -> list[str]:
+    """The metrics that the chaos screen's perturbation moves beyond their tolerance."""
+    return sorted(m for m, tol in tolerances.items() if _outside(nominal[m], perturbed[m], tol))
 
 
 VERSIONED = ("mujoco", "numpy", "scipy", "python-can", "cantools", "mcap")
@@ -170,10 +200,14 @@ def update(cases: Iterable[Case], path: Path = BASELINE_FILE) -> dict[str, Any]:
     data["versions"] = versions()
     for case in cases:
         vals = measure(case)
-        data["cases"][case.key] = {
+        entry: dict[str, Any] = {
             "tier": case.tier,
             **{k: (round(v, 6) if math.isfinite(v) else None) for k, v in vals.items()},
         }
+        chaotic = chaotic_metrics(vals, measure(case, perturbed=True))
+        if chaotic:
+            entry["chaotic"] = chaotic
+        data["cases"][case.key] = entry
     data["cases"] = dict(sorted(data["cases"].items()))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
@@ -203,6 +237,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     changed: list[str] = []
     missing: list[str] = []
+    chaotic: list[str] = []
     for c in cases:
         old = data["cases"].get(c.key)
         if old is None:
@@ -210,14 +245,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             missing.append(c.key)
             continue
         problems = compare(c.key, old, measure(c), data.get("tolerances", TOLERANCES))
-        print(f"{c.key}: {'ok' if not problems else 'CHANGED'}")
+        skipped = old.get("chaotic", [])
+        note = f" (not compared, chaotic: {', '.join(skipped)})" if skipped else ""
+        chaotic += [f"{c.key}: {m}" for m in skipped]
+        print(f"{c.key}: {'ok' if not problems else 'CHANGED'}{note}")
         for p in problems:
             print("   ", p)
         if problems:
             changed.append(c.key)
     ok = len(cases) - len(changed) - len(missing)
     print(
-        f"\nbaseline: {ok} ok, {len(changed)} changed, {len(missing)} without a baseline"
+        f"\nbaseline: {ok} ok, {len(changed)} changed, {len(missing)} without a baseline, "
+        f"{len(chaotic)} chaotic metric(s) not compared"
         + (f" (changed: {', '.join(changed)})" if changed else "")
     )
     return 1 if changed or missing else 0

@@ -86,14 +86,23 @@ def _run_in(cwd: Path, argv: list[str]) -> int:
 def _localised(argv: list[str], tmp: Path) -> list[str]:
     """The command as typed in the repository's folder, run in the test's: /tmp paths moved into
     the test's folder, the repository's files given by their full path."""
-    out = []
+    out: list[str] = []
     for a in argv:
+        writes = bool(out) and out[-1] in ("--out", "--mcap", "--mcap-dir")
         if a.startswith("/tmp/"):
             a = a.replace("/tmp/", f"{tmp}/")
-        elif not a.startswith("-") and "/" in a and (ROOT / a).exists():
-            a = str(ROOT / a)
+        elif not writes and not a.startswith("-") and "/" in a and (ROOT / a).is_file():
+            a = str(ROOT / a)  # an input, read from the repository; outputs stay in tmp
         out.append(a)
     return out
+
+
+def _committed_outputs() -> dict[str, bytes]:
+    """The committed files a documented command could write over (docs, baselines)."""
+    names = subprocess.run(
+        ["git", "ls-files", "docs", "tests/baselines"], capture_output=True, text=True, cwd=ROOT
+    ).stdout.split()
+    return {n: (ROOT / n).read_bytes() for n in names if (ROOT / n).is_file()}
 
 
 def _documented_runs(slow: bool) -> list[tuple[str, list[str]]]:
@@ -104,14 +113,17 @@ def test_documented_commands_run_in_order(tmp_path, capsys):
     """The README's quick commands, in the order a reader types them (the main job makes the
     log that info, replay, compare and report read). Exit 0, or 1 where the command says a run
     or a check did not pass."""
+    before = _committed_outputs()
     for where, argv in _documented_runs(slow=False):
         rc = _run_in(tmp_path, _localised(argv, tmp_path))
         err = capsys.readouterr().err
         assert rc == 0, f"{where}: abs-mj {' '.join(argv)} exited {rc}: {err[-500:]}"
+    assert _committed_outputs() == before
 
 
 @pytest.mark.slow
 def test_documented_long_commands_run(tmp_path, capsys):
+    before = _committed_outputs()
     assert _run_in(tmp_path, ["run", "split_mu_100_abs"]) == 0
     for where, argv in _documented_runs(slow=True):
         if argv[0] == "bench":
@@ -119,6 +131,7 @@ def test_documented_long_commands_run(tmp_path, capsys):
         rc = _run_in(tmp_path, _localised(argv, tmp_path))
         err = capsys.readouterr().err
         assert rc in (0, 1), f"{where}: abs-mj {' '.join(argv)} exited {rc}: {err[-500:]}"
+    assert _committed_outputs() == before
 
 
 def test_documented_toml_examples_load(tmp_path):

@@ -60,3 +60,24 @@ def test_compare_a_run_that_still_does_not_stop_passes_and_one_that_stops_now_fa
     assert len(msgs) == 1 and "not finite" in msgs[0]
     msgs = regression.compare("x/y", {"stopping_distance_m": 80.0}, {"stopping_distance_m": nan})
     assert len(msgs) == 1 and "not finite" in msgs[0]
+
+
+def test_a_chaotic_metric_is_found_and_not_compared():
+    tol = regression.TOLERANCES
+    nominal = {m: 1.0 for m in tol}
+    perturbed = {**nominal, "max_lock_time_s": 1.2}  # 0.2 s apart: beyond its 0.05 s tolerance
+    assert regression.chaotic_metrics(nominal, perturbed) == ["max_lock_time_s"]
+    assert regression.chaotic_metrics(nominal, dict(nominal)) == []
+    old = {**nominal, "chaotic": ["max_lock_time_s"]}
+    assert regression.compare("x/y", old, {**nominal, "max_lock_time_s": 5.0}) == []
+    assert regression.compare("x/y", old, {**nominal, "stopping_distance_m": 5.0}) != []
+
+
+def test_the_screen_finds_the_rule_based_cycle_on_dashs_quarter_car_chaotic():
+    """rule_based on Dash's electric-motor quarter car hovers at the lock threshold for 10 s
+    without stopping: a nanometre per second more initial speed moves its lock time by more
+    than 0.05 s (measured: 0.886 -> 1.034 s), so the file marks it chaotic."""
+    old = DATA["cases"]["dash2012_surface35/rule_based"]
+    assert old.get("chaotic") == ["max_lock_time_s"]
+    quick = [key for key, case in DATA["cases"].items() if case["tier"] == "quick"]
+    assert not any(DATA["cases"][key].get("chaotic") for key in quick)
