@@ -108,6 +108,10 @@ def test_a_built_wheel_has_one_top_level_package(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     top = {n.split("/")[0] for n in names if not n.split("/")[0].endswith((".dist-info", ".data"))}
     assert top == {"abs_mj"}, top
+    in_wheel = {
+        n[:-3].replace("/", ".").removesuffix(".__init__") for n in names if n.endswith(".py")
+    }
+    assert set(G) - in_wheel == set(), "modules missing from the wheel"
     for must in (
         "abs_mj/controllers/base.py",
         "abs_mj/can_bridge/abs_mj.dbc",
