@@ -196,7 +196,9 @@ def assert_path_safe(path: CanControlPath) -> None:
     """The safety invariants of a whole run recorded with ``audit``: every node's (above), and at
     the hydraulic unit, at every physics step:
 
-    (a) a wheel that fell back gets None (driver pressure straight through);
+    (a) a wheel that fell back gets None (driver pressure straight through), or with
+        ``fallback_scope = "axle"`` a rear wheel the axle's select-low command (on the partner's
+        or the same side's front wheel's valid data);
     (b) a command the unit holds because no new frame came (state "stale") or that the node
         repeated on stale data ("held_by_node") is never DECREASE;
     (c) without a coordinator, a DECREASE is applied only where that wheel's controller asked for
@@ -209,10 +211,13 @@ def assert_path_safe(path: CanControlPath) -> None:
         assert_never_released_for_missing_data(node.decisions)
     assert path.hu is not None and path.hu.audit is not None, "run with audit=True"
     timeout = path.config.controller.pressure_timeout_s
-    for t, state, eff, out, fallback, input_age in path.hu.audit:
+    axle = path.hu._axle_partner()
+    for t, state, eff, out, fallback, input_age, _source in path.hu.audit:
         for i, fb in enumerate(fallback):
             if fb:
-                assert out[i] is None, (t, i, out)
+                j = axle.get(i)
+                partner = j is not None and out[i] == out[j]  # the axle's select-low command
+                assert out[i] is None or partner, (t, i, out)
         for i, c in enumerate(eff):
             if state[i] != "fresh":
                 assert not is_release(c), (t, i, state, eff)

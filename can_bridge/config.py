@@ -44,7 +44,10 @@ names)::
                                # 0: 1.5 wheel-speed periods
     wheel_speed_timeout_s = 0.1    # own wheel speed missing this long -> fallback (latched)
     accel_timeout_s = 0.1      # accelerometer missing this long -> reference without it
-    pressure_timeout_s = 0.1   # pressure feedback missing this long -> counted, last value kept
+    pressure_timeout_s = 0.1   # pressure feedback missing this long -> lamp on, PRESSURE_TIMEOUT;
+                               # from 1.5 pressure periods on the valve-model estimate is used
+    valve_dead_time_s = 0.035  # command -> valve dead time the pressure estimate assumes (the
+                               # nominal brake dead_time_s)
     max_counter_delta = 4      # counter jumps of 1..4 accepted (up to 3 frames lost)
     stuck_samples = 8          # identical readings in a row while the car decelerates -> stuck
     stuck_min_decel_mps2 = 1.0
@@ -69,6 +72,8 @@ names)::
     wrong_length_rate = 0.0    # frame sent with a wrong length (truncated or padded)
     unknown_id_rate_hz = 0.0   # frames with identifiers not in the DBC, random length and payload
     silence = []               # [[start_s, end_s], ...]: nothing gets through at all (bus off)
+    clock_steps = []           # [[t_s, step_s], ...]: from sim time t_s on, every node's clock
+                               # (controller nodes and hydraulic unit) runs step_s off (summed)
     [can.faults.sensor.fl]     # a wheel-speed sensor fault
     mode = "stuck"             # "stuck": reading frozen; "dead": sensor reports SNA (0xFFFF)
     start_s = 1.0
@@ -132,6 +137,8 @@ class ControllerNodeSettings:
     wheel_speed_timeout_s: float = 0.1
     accel_timeout_s: float = 0.1
     pressure_timeout_s: float = 0.1
+    valve_dead_time_s: float = 0.035
+    """Dead time [s] of the valves the pressure estimate assumes (nominal brakes.dead_time_s)."""
     max_counter_delta: int = 4
     stuck_samples: int = 8
     stuck_min_decel_mps2: float = 1.0
@@ -167,6 +174,7 @@ class FaultSettings:
     unknown_id_rate_hz: float = 0.0
     silence: tuple[tuple[float, float], ...] = ()
     sensor: tuple[SensorFault, ...] = ()
+    clock_steps: tuple[tuple[float, float], ...] = ()
 
     @property
     def any(self) -> bool:
@@ -181,6 +189,7 @@ class FaultSettings:
             or self.unknown_id_rate_hz
             or self.silence
             or self.sensor
+            or self.clock_steps
         )
 
 
@@ -253,6 +262,7 @@ _CTRL = {
     "wheel_speed_timeout_s": (_NUM, (1e-4, 10.0)),
     "accel_timeout_s": (_NUM, (1e-4, 10.0)),
     "pressure_timeout_s": (_NUM, (1e-4, 10.0)),
+    "valve_dead_time_s": (_NUM, (0.0, 0.1)),
     "max_counter_delta": (_INT, (1, 15)),
     "stuck_samples": (_INT, (2, 10_000)),
     "stuck_min_decel_mps2": (_NUM, (0.0, 100.0)),
@@ -274,6 +284,7 @@ _FAULTS = {
     "wrong_length_rate": (_NUM, (0.0, 1.0)),
     "unknown_id_rate_hz": (_NUM, (0.0, 10_000.0)),
     "silence": ("windows", None),
+    "clock_steps": ("steps", None),
     "sensor": ("sensor", None),
 }
 _SENSOR_FAULT = {
@@ -492,6 +503,22 @@ def _faults(where: str, spec: Any) -> FaultSettings:
                 )
             out.append((a, b))
         kw["silence"] = tuple(out)
+    if "clock_steps" in kw:
+        steps = kw["clock_steps"]
+        ok = isinstance(steps, (list, tuple)) and all(
+            isinstance(x, (list, tuple))
+            and len(x) == 2
+            and all(_is_num(v) and math.isfinite(v) for v in x)
+            and 0.0 <= x[0]
+            and -10.0 <= x[1] <= 10.0
+            for x in steps
+        )
+        if not ok:
+            raise ScenarioError(
+                f"{where}.clock_steps: expected an array of [t_s, step_s] pairs with t_s >= 0 and "
+                f"-10 <= step_s <= 10, got {steps!r}"
+            )
+        kw["clock_steps"] = tuple((float(a), float(b)) for a, b in steps)
     if "sensor" in kw:
         sens = kw["sensor"]
         if not isinstance(sens, Mapping):

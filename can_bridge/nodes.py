@@ -88,23 +88,37 @@ def hold_of(cmd: BrakeCommand) -> BrakeCommand:
 
 class PressureEstimate:
     """A wheel's brake pressure [Pa] inferred from valve timing: what a unit without a (working)
-    pressure reading knows. Between two calls the command in force drives Li et al. 2020
-    eq. (17) (the valve law of :class:`abs_mj.brakes.hydraulics.HydraulicModulator`, nominal
-    :class:`abs_mj.brakes.params.ModulatorParams`), solved exactly over the interval:
+    pressure reading knows. The commands sent to the valves reach them ``dead_time_s`` later
+    (the modulator's command dead time); between two calls, each command in force at the valves
+    drives Li et al. 2020 eq. (17) (the valve law of
+    :class:`abs_mj.brakes.hydraulics.HydraulicModulator`, nominal
+    :class:`abs_mj.brakes.params.ModulatorParams`), solved exactly over its interval:
 
     * inlet open (None, INCREASE, a demand above the pressure): d(pm - pw)/dt = -a_i (pm - pw)^n_i;
     * outlet open (DECREASE, a demand below): d(pw - p0)/dt = -a_d (pw - p0)^n_d;
     * HOLD: unchanged, except that the check valve returns fluid above the inlet pressure.
 
     pm is the last master pressure heard (for a rear wheel an upper bound of its proportioned
-    inlet). The model's dead time and the real wheel's scatter are not known: it is an estimate,
-    re-synchronised to every reading that comes in. A TorqueDemand is converted with the wheel's
-    torque gain (Li eq. (18)) when known, else treated as HOLD.
+    inlet). The real wheel's scatter is not known: it is an estimate, re-synchronised to every
+    reading that comes in. A TorqueDemand is converted with the wheel's torque gain (Li eq. (18))
+    when known, else treated as HOLD.
     """
 
-    __slots__ = ("pressure_pa", "t_s", "_ai", "_ni", "_ad", "_nd", "_p0", "_band", "_check")
+    __slots__ = (
+        "pressure_pa",
+        "t_s",
+        "dead_time_s",
+        "_history",
+        "_ai",
+        "_ni",
+        "_ad",
+        "_nd",
+        "_p0",
+        "_band",
+        "_check",
+    )
 
-    def __init__(self, params: Any = None) -> None:
+    def __init__(self, params: Any = None, *, dead_time_s: float = 0.0) -> None:
         from abs_mj.brakes.params import ModulatorParams
 
         p = ModulatorParams() if params is None else params
@@ -113,8 +127,22 @@ class PressureEstimate:
         self._p0 = p.reservoir_pressure_pa
         self._band = p.demand_band_pa
         self._check = p.check_valve
+        self.dead_time_s = float(dead_time_s)
         self.pressure_pa = self._p0
         self.t_s: float | None = None
+        self._history: list[tuple[float, BrakeCommand]] = [(-INF, None)]
+        """(time sent [s], command), oldest first: the valves see each dead_time_s later."""
+
+    def command(self, t_s: float, command: BrakeCommand) -> None:
+        """The command sent to the valves at ``t_s`` [s] (in force until the next one)."""
+        h = self._history
+        if h[-1][1] == command:
+            return
+        if t_s < h[-1][0]:
+            t_s = h[-1][0]
+        h.append((t_s, command))
+        if len(h) > 256:  # the estimate never looks further back than the dead time
+            del h[:128]
 
     def sync(self, t_s: float, pressure_pa: float) -> None:
         """A reading came in: the estimate is the reading."""
@@ -140,25 +168,12 @@ class PressureEstimate:
         x = (e / BAR_PA) ** q - self._ad * q * dt  # Li eq. (17), integrated over dt
         return self._p0 + x ** (1.0 / q) * BAR_PA if x > 0.0 else self._p0
 
-    def advance(
-        self,
-        t_s: float,
-        command: BrakeCommand,
-        master_pa: float,
-        torque_gain_nm_per_pa: float | None = None,
-    ) -> float:
-        """Move the estimate to ``t_s`` [s] under ``command`` (in force since the last call) with
-        the inlet at ``master_pa`` [Pa]; returns the estimate [Pa]."""
-        t0, self.t_s = self.t_s, t_s
-        dt = 0.0 if t0 is None else t_s - t0
-        if not dt > 0.0 or not math.isfinite(dt) or not math.isfinite(master_pa):
-            return self.pressure_pa
-        p, pm = self.pressure_pa, max(master_pa, self._p0)
+    def _step(self, p: float, command: BrakeCommand, pm: float, dt: float, gain: float | None):
         target: float | None = None
         if isinstance(command, PressureDemand):
             target = command.pressure_pa
-        elif isinstance(command, TorqueDemand) and torque_gain_nm_per_pa:
-            target = command.torque_nm / torque_gain_nm_per_pa
+        elif isinstance(command, TorqueDemand) and gain:
+            target = command.torque_nm / gain
         if command is None or is_increase(command):
             p = self._inlet(p, pm, dt)
         elif target is not None and math.isfinite(target):
@@ -170,8 +185,95 @@ class PressureEstimate:
             p = self._outlet(p, dt)
         if self._check and p > pm:
             p = self._inlet(p, pm, dt)
-        self.pressure_pa = max(p, self._p0)
-        return self.pressure_pa
+        return max(p, self._p0)
+
+    def advance(
+        self, t_s: float, master_pa: float, torque_gain_nm_per_pa: float | None = None
+    ) -> float:
+        """Move the estimate to ``t_s`` [s] with the inlet at ``master_pa`` [Pa]; returns it [Pa]."""
+        t0 = self.t_s
+        self.t_s = t_s
+        if t0 is None or not t_s > t0 or not math.isfinite(t_s) or not math.isfinite(master_pa):
+            return self.pressure_pa
+        pm = max(master_pa, self._p0)
+        d = self.dead_time_s
+        h = self._history
+        k = len(h) - 1
+        while k > 0 and h[k][0] + d > t0:  # the command at the valves at t0
+            k -= 1
+        p, t = self.pressure_pa, t0
+        while t < t_s:
+            t_next = h[k + 1][0] + d if k + 1 < len(h) else INF
+            t_end = min(t_next, t_s)
+            if t_end > t:
+                p = self._step(p, h[k][1], pm, t_end - t, torque_gain_nm_per_pa)
+            t = t_end
+            k += 1 if t_next <= t_s else 0
+        self.pressure_pa = p
+        return p
+
+
+class MasterEstimate:
+    """The driver's master pressure [Pa] from the BRAKE_PRESSURE frames: the newest reading, and
+    once readings stop while it was rising, that rise continued (a driver's apply ramp does not
+    stop half way in an emergency stop) up to the nominal pedal's maximum."""
+
+    __slots__ = ("t_s", "pressure_pa", "rate_pa_per_s", "max_pa")
+
+    def __init__(self) -> None:
+        from abs_mj.brakes.params import PedalParams
+
+        self.max_pa = PedalParams().max_pressure_pa
+        self.t_s: float | None = None
+        self.pressure_pa = 0.0
+        self.rate_pa_per_s = 0.0
+
+    def reading(self, t_s: float, pressure_pa: float) -> None:
+        if self.t_s is not None and t_s > self.t_s:
+            self.rate_pa_per_s = (pressure_pa - self.pressure_pa) / (t_s - self.t_s)
+        if self.t_s is None or t_s >= self.t_s:
+            self.t_s, self.pressure_pa = t_s, pressure_pa
+
+    def at(self, t_s: float) -> float:
+        if self.t_s is None or self.rate_pa_per_s <= 0.0 or not t_s > self.t_s:
+            return self.pressure_pa
+        p = self.pressure_pa + self.rate_pa_per_s * (t_s - self.t_s)
+        return max(self.pressure_pa, min(p, self.max_pa))
+
+    @staticmethod
+    def inlet_pa(wheel: str, master_pa: float) -> float:
+        """A wheel's inlet pressure [Pa]: the master for a front wheel, for a rear wheel the
+        nominal proportioning valve's output (abs_mj.brakes.hydraulics.proportioned_pressure_pa)."""
+        if wheel not in ("rl", "rr"):
+            return master_pa
+        from abs_mj.brakes.hydraulics import proportioned_pressure_pa
+        from abs_mj.brakes.params import PedalParams
+
+        return proportioned_pressure_pa(PedalParams(), master_pressure_pa=master_pa)
+
+
+class MonotonicClock:
+    """A node's clock made non-decreasing: when the time it is given steps back (an ECU timer
+    glitch, a replayed frame), the step is absorbed into an offset, so every age the node
+    computes stays >= 0 and keeps growing; a non-finite time repeats the last one. On a clock
+    that never steps back the time is passed through unchanged."""
+
+    __slots__ = ("_raw", "_offset", "steps_back")
+
+    def __init__(self) -> None:
+        self._raw: float | None = None
+        self._offset = 0.0
+        self.steps_back = 0
+
+    def __call__(self, t_s: float) -> float:
+        raw = self._raw
+        if not math.isfinite(t_s):
+            return 0.0 if raw is None else raw + self._offset
+        if raw is not None and t_s < raw:
+            self._offset += raw - t_s
+            self.steps_back += 1
+        self._raw = t_s
+        return t_s + self._offset if self._offset else t_s
 
 
 def is_increase(cmd: BrakeCommand) -> bool:
@@ -751,14 +853,16 @@ class ControllerNode:
         self.decisions: list[tuple[float, bool, bool, BrakeCommand]] = []
         self._t_start: float | None = None
         self._pressure_warned = False
-        self._p_est = PressureEstimate()
+        self._p_est = PressureEstimate(dead_time_s=getattr(self.settings, "valve_dead_time_s", 0.0))
+        self._master = MasterEstimate()
+        self.clock = MonotonicClock()
 
     # -- receive ------------------------------------------------------------------------------------
     def receive(self, msg: can.Message, t_s: float) -> None:
         self.view.feed(
             msg.arbitration_id,
             bytes(msg.data),
-            t_s,
+            self.clock(t_s),
             is_extended_id=bool(msg.is_extended_id),
             is_remote_frame=bool(msg.is_remote_frame),
             is_error_frame=bool(msg.is_error_frame),
@@ -768,7 +872,7 @@ class ControllerNode:
     def poll(self, t_s: float) -> int:
         """Read every frame waiting on the bus (no blocking)."""
         assert self.bus is not None
-        return self.view.drain(self.bus, t_s)
+        return self.view.drain(self.bus, self.clock(t_s))
 
     # -- control ------------------------------------------------------------------------------------
     def _event(self, t_s: float, kind: str, code: int, detail: str = "") -> None:
@@ -805,6 +909,7 @@ class ControllerNode:
 
     def control(self, t_s: float) -> BrakeCommand:
         """One control instant at node time ``t_s``; returns the command sent."""
+        t_s = self.clock(t_s)
         if self._t_start is None:
             self._t_start = t_s
         self.counters["control_instants"] += 1
@@ -836,6 +941,7 @@ class ControllerNode:
                 cmd = hold_of(self.command)
                 self.counters["stale_instants"] += 1
         self.command = cmd
+        self._p_est.command(t_s, cmd)
         if self.record:
             self.decisions.append((t_s, fresh, self.fallback, cmd))
         self._send(cmd, t_s, fresh)
@@ -867,9 +973,13 @@ class ControllerNode:
                 )
             # the node's own commands drive the estimate (what the unit applied may differ by the
             # coordinator's changes: the estimate is the best the node knows)
-            pressure = self._p_est.advance(t_s, self.command, view.master_pa[self.wheel])
+            inlet = self._inlet(self._master.at(t_s))
+            pressure = self._p_est.advance(t_s, inlet)
         else:
             pressure = view.pressure_pa[self.wheel]
+            if tp is not None and tp != self._master.t_s:
+                self._master.reading(tp, view.master_pa[self.wheel])
+            self._p_est.advance(t_s, self._inlet(self._master.at(t_s)))
             self._p_est.sync(t_s, pressure)
         t_data = own.t_good
         assert t_data is not None and own.value_mps is not None
@@ -889,6 +999,11 @@ class ControllerNode:
             wheel_pressure_pa=pressure,
             true_optimal_slip=None,
         )
+
+    def _inlet(self, master_pa: float) -> float:
+        if len(self.wheels) != 4:
+            return master_pa
+        return MasterEstimate.inlet_pa(self.wheel, master_pa)
 
     def _send(self, cmd: BrakeCommand, t_s: float, fresh: bool) -> None:
         sig = command_signals(cmd)
@@ -1032,6 +1147,9 @@ class HydraulicUnitNode:
             getattr(settings, "stale_hold_max_s", settings.command_timeout_s),
             settings.command_timeout_s,
         )
+        # the longest a wheel may go without a fresh command (its node holding, then the unit)
+        # before it gets the driver's pressure: the node's own fallback time
+        self._fresh_max_s = max(self._hold_max_s, view_settings.wheel_speed_timeout_s)
         self.coordinator = coordinator
         self.fallback_scope = fallback_scope
         self.nominal_radius_m = nominal_radius_m
@@ -1089,9 +1207,14 @@ class HydraulicUnitNode:
         """Age [s] of each wheel's last pressure reading at the last control instant."""
         self.pressure_estimated = [False] * n
         """True where the reading is older than the pressure timeout: the valve model is used."""
-        self._p_est = [PressureEstimate() for _ in range(n)]
+        self._master = MasterEstimate()
+        dead = getattr(self.view_settings, "valve_dead_time_s", 0.0)
+        self._p_est = [PressureEstimate(dead_time_s=dead) for _ in range(n)]
         self._stale_driver = [False] * n
         self._pressure_lost = [False] * n
+        self._t_fresh: list[float | None] = [None] * n
+        self._axle_ok = [False] * n
+        """Per wheel: a fallen-back rear wheel that keeps the axle's command (scope "axle")."""
         self.applied: list[BrakeCommand] = [None] * n
         self._coord_out: list[BrakeCommand] = [None] * n
         self._coord_in: tuple[tuple[str, ...], tuple[BrakeCommand, ...], float, tuple[str, ...]] = (
@@ -1109,6 +1232,7 @@ class HydraulicUnitNode:
         )
         self._t_start: float | None = None
         self._t_last: float | None = None
+        self.clock = MonotonicClock()
         # The quiet window of the last full update (see update): until t_s reaches _quiet_until, while
         # no command frame has been taken in (view.commands_version == _quiet_cmds) and no combine is
         # due, an update changes nothing but adds _quiet_stale (the wheels held as stale) to stale_holds.
@@ -1117,6 +1241,7 @@ class HydraulicUnitNode:
         self._quiet_stale = 0
 
     def receive(self, msg: can.Message, t_s: float) -> None:
+        t_s = self.clock(t_s)
         name = self.view.feed(
             msg.arbitration_id,
             bytes(msg.data),
@@ -1138,7 +1263,7 @@ class HydraulicUnitNode:
 
     def poll(self, t_s: float) -> int:
         assert self.bus is not None
-        return self.view.drain(self.bus, t_s, self._accepted)
+        return self.view.drain(self.bus, self.clock(t_s), self._accepted)
 
     # -- sensors of the unit ------------------------------------------------------------------------
     def sample_pressures(self, t_s: float, snap: Any) -> None:
@@ -1211,6 +1336,7 @@ class HydraulicUnitNode:
         combine is due or a time threshold (command stale / timeout) is crossed: between those, the
         full evaluation would return None and only count the stale holds, so that is all it does.
         (The other frames it hears matter only to the coordinator's combine.)"""
+        t_s = self.clock(t_s)  # never back, never non-finite: every age below is >= 0
         if (
             t_s < self._quiet_until
             and not combine_due
@@ -1220,11 +1346,8 @@ class HydraulicUnitNode:
             if self._quiet_stale:
                 self.counters["stale_holds"] += self._quiet_stale
             return None
-        # the unit's clock never runs back (nor to a non-finite time): every age below is >= 0
-        if self._t_last is not None and not t_s >= self._t_last:
+        if self._t_last is not None and t_s < self._t_last:
             t_s = self._t_last
-        elif not math.isfinite(t_s):
-            t_s = 0.0 if self._t_last is None else self._t_last
         self._t_last = t_s
         if self._t_start is None:
             self._t_start = t_s
@@ -1251,12 +1374,20 @@ class HydraulicUnitNode:
                 )
                 continue
             age = t_s - st.t_rx
+            if st.fresh:
+                self._t_fresh[i] = st.t_rx
+            t_fresh = self._t_fresh[i] if self._t_fresh[i] is not None else self._t_start
+            unfresh = t_s - t_fresh  # type: ignore[operator]
             if age > s.command_timeout_s + EPS:
                 self._fall_back(
                     i, t_s, FaultCode.COMMAND_TIMEOUT, f"no command frame for {age:.3f} s"
                 )
                 continue
-            if age > self._hold_max_s + EPS:
+            if age > self._hold_max_s + EPS or (
+                unfresh > self._fresh_max_s + EPS
+                and age > self.command_stale_s[i] + EPS
+                and st.command is not None
+            ):
                 # held for the whole detection window: the driver's pressure until a fresh frame
                 eff[i] = None
                 state[i] = "stale"
@@ -1277,6 +1408,19 @@ class HydraulicUnitNode:
                 eff[i] = st.command
                 state[i] = "fresh"
                 self._stale_driver[i] = False
+            elif unfresh > self._fresh_max_s + EPS and st.command is not None:
+                # held by the node (and then by the unit) for the whole detection window: the
+                # driver's pressure (the node's fallback frame may be lost, or late)
+                eff[i] = None
+                state[i] = "held_by_node"
+                if not self._stale_driver[i]:
+                    self._stale_driver[i] = True
+                    self._degrade(
+                        i,
+                        t_s,
+                        st.fault_code or FaultCode.WHEEL_SPEED_TIMEOUT,
+                        f"no fresh command for {unfresh:.3f} s: driver's pressure",
+                    )
             else:  # the node repeated its command without fresh data: never a release or a demand
                 eff[i] = hold_of(st.command)
                 state[i] = "held_by_node"
@@ -1298,8 +1442,22 @@ class HydraulicUnitNode:
         else:
             apply_now = combine_due
             if combine_due:
+                given = list(eff)
+                self._axle_ok = [False] * n
+                for i, j in self._axle_partner().items():
+                    # scope "axle": for a rear wheel that lost its own data the front wheel of its
+                    # side stands in (the same road under it on split mu), so select-low still
+                    # picks the lower side for the whole rear axle
+                    front = i - 2
+                    if not self.fallback[i]:
+                        continue
+                    if not self.fallback[front] and state[front] == "fresh":
+                        given[i] = eff[front]
+                        self._axle_ok[i] = True
+                    elif not self.fallback[j]:
+                        self._axle_ok[i] = True  # select-low gives it the partner's command
                 try:
-                    combined = list(self.coordinator.combine(self._measurements(t_s), eff))
+                    combined = list(self.coordinator.combine(self._measurements(t_s), given))
                     if len(combined) != n:
                         raise ValueError(f"{len(combined)} commands for {n} wheels")
                 except Exception:  # noqa: BLE001  (a unit keeps braking: the commands uncombined)
@@ -1323,13 +1481,11 @@ class HydraulicUnitNode:
                 self.counters["combines"] += 1
             out = list(self._coord_out)
             state, eff, input_age, _ = self._coord_in  # what the applied commands came from
-        axle = self._axle_partner()
         for i in range(n):
-            if self.fallback[i]:
-                j = axle.get(i)
-                # scope "axle": a rear wheel that lost its own data keeps the partner's ABS
-                # command (select-low on the one sensor left), not the driver's full pressure
-                out[i] = out[j] if j is not None and not self.fallback[j] else None
+            if self.fallback[i] and not self._axle_ok[i]:
+                # (scope "axle": a rear wheel that lost its own data keeps the axle's select-low
+                # ABS command while there is valid data for it, not the driver's full pressure)
+                out[i] = None
         if apply_now and self.on_applied is not None:
             for i, src in enumerate(self._pending):
                 if src is not None:
@@ -1354,6 +1510,8 @@ class HydraulicUnitNode:
         if out != self.applied:
             self.applied = out
             self.counters["applied_changes"] += 1
+            for i, est in enumerate(self._p_est):
+                est.command(t_s, out[i])
             return list(out)
         return None
 
@@ -1391,6 +1549,9 @@ class HydraulicUnitNode:
                 t = st.t_rx + s.command_timeout_s + EPS
                 if not t_s - st.t_rx > self._hold_max_s + EPS:
                     t = min(t, st.t_rx + self._hold_max_s + EPS)
+                tf = self._t_fresh[i] if self._t_fresh[i] is not None else self._t_start
+                if tf is not None and not t_s - tf > self._fresh_max_s + EPS:
+                    t = min(t, tf + self._fresh_max_s + EPS)
                 if (
                     not t_s - st.t_rx > self.command_stale_s[i] + EPS
                 ):  # update's own test: not yet stale
@@ -1451,18 +1612,25 @@ class HydraulicUnitNode:
         timeout = self.view_settings.pressure_timeout_s
         stale_after = min(1.5 * self.settings.pressure_period_s, timeout)
         gains = getattr(self.coordinator, "torque_gain_nm_per_pa", None)
-        master = self._master_pa()
+        tm = max((tp for tp in self.view.t_pressure.values() if tp is not None), default=None)
+        if tm is not None and tm != self._master.t_s:
+            self._master.reading(tm, self._master_pa())
+        master = self._master.at(t_s)
         for i, w in enumerate(self.wheels):
             tp = self.view.t_pressure[w]
             age = INF if tp is None else max(0.0, t_s - tp)
             self.pressure_age_s[i] = age
             est = self._p_est[i]
+            gain = gains[i] if gains is not None and i < len(gains) else None
+            inlet = MasterEstimate.inlet_pa(w, master) if len(self.wheels) == 4 else master
             if age <= stale_after + EPS:
                 if self.pressure_estimated[i]:
                     self.pressure_estimated[i] = False
+                est.advance(t_s, inlet, gain)  # (keeps the commands' timing)
                 est.sync(t_s, self.view.pressure_pa[w])
                 continue
             if tp is None and t_s - self._t_start <= timeout + EPS:  # type: ignore[operator]
+                est.advance(t_s, inlet, gain)
                 est.sync(t_s, 0.0)  # no reading yet at the start of a run: nothing is missing
                 continue
             self.pressure_estimated[i] = True
@@ -1475,11 +1643,12 @@ class HydraulicUnitNode:
                     FaultCode.PRESSURE_TIMEOUT,
                     f"no pressure reading for {age:.3f} s: valve-model estimate",
                 )
-            gain = gains[i] if gains is not None and i < len(gains) else None
-            est.advance(t_s, self.applied[i], master, gain)
+            est.advance(t_s, inlet, gain)
 
     def _axle_partner(self) -> dict[int, int]:
-        """Scope "axle": rear wheel -> its partner (only with the coordinator's select-low)."""
+        """Scope "axle": rear wheel -> its partner (only with the coordinator's select-low). A
+        rear wheel that fell back then gets the axle's select-low command, in which the front
+        wheel of its side stands in for its own command; without either, None."""
         if self.fallback_scope != "axle" or self.coordinator is None or len(self.wheels) != 4:
             return {}
         params = getattr(self.coordinator, "params", None)

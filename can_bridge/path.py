@@ -298,7 +298,9 @@ class CanControlPath(ControlPath, RunObserver):
             for role, bus in self.buses.items()
         ]  # (role, bus, node reading it)
         # the short cut of step needs the lockstep virtual bus (elsewhere every step waits for frames)
-        self._fast = self.fast_path and self._virtual
+        # and the nodes on sim time (a clock step moves the unit's thresholds off it)
+        self._clock_steps = cfg.faults.clock_steps
+        self._fast = self.fast_path and self._virtual and not self._clock_steps
         self._unknown_ids = bool(self.injector is not None and self.injector.s.unknown_id_rate_hz)
         self.hu.fast_path = self.fast_path
         if self.audit:
@@ -450,6 +452,7 @@ class CanControlPath(ControlPath, RunObserver):
         wire = self.wire
         wire.k, wire.t = k, t_s
         assert self.sensor is not None and self.hu is not None
+        t_node = self._node_time(t_s) if self._clock_steps else t_s
         if self._fast and k % self._n_any:
             # Most physics steps have nothing scheduled: no sample or control instant, no frame due on
             # the wire, no foreign frame due; all the full schedule would do is the unit's update.
@@ -457,7 +460,7 @@ class CanControlPath(ControlPath, RunObserver):
             if (not heap or heap[0][0] > k) and not (
                 self._unknown_ids and self.injector.unknown_due(t_s)
             ):  # type: ignore[union-attr]
-                return self.hu.update(t_s, combine_due=False)
+                return self.hu.update(t_node, combine_due=False)
         due_ws = k % self._n_ws == 0
         due_acc = k % self._n_acc == 0
         due_p = k % self._n_p == 0
@@ -473,14 +476,14 @@ class CanControlPath(ControlPath, RunObserver):
             for ident, data in self.injector.unknown_frames(t_s):
                 if not self.injector.silent(t_s):
                     self._plant_port_raw.send_raw(ident, data, t_s)
-        self._exchange(t_s)
+        self._exchange(t_node)
         if k % self._n_ctrl_gcd == 0 and any(due := [k % n == 0 for n in self.steps]):
             meas: list[WheelMeasurement | None] = []
             cmds: list[BrakeCommand] = []
             for node, d in zip(self.nodes, due):
                 if d:
                     before = node.counters["controller_steps"]
-                    cmds.append(node.control(t_s))
+                    cmds.append(node.control(t_node))
                     meas.append(
                         node.last_measurement
                         if node.counters["controller_steps"] > before
@@ -490,14 +493,19 @@ class CanControlPath(ControlPath, RunObserver):
                     cmds.append(node.command)
                     meas.append(None)
             self.reference_speed_mps = self.nodes[0].reference_speed_mps
-            self._exchange(t_s)
+            self._exchange(t_node)
             for fn in self.step_listeners:
                 fn(t_s, meas, cmds, due)
-        out = self.hu.update(t_s, combine_due=k % self._n_coord == 0)
+        out = self.hu.update(t_node, combine_due=k % self._n_coord == 0)
         if k % self._n_status == 0:
-            self.hu.send_status(t_s)
-            self._exchange(t_s)
+            self.hu.send_status(t_node)
+            self._exchange(t_node)
         return out
+
+    def _node_time(self, t_s: float) -> float:
+        """The nodes' clock at sim time ``t_s`` [s]: sim time plus every clock step due
+        (``[can.faults] clock_steps``: an ECU timer that jumps)."""
+        return t_s + sum(step for t0, step in self._clock_steps if t_s >= t0)
 
     def _wait_wall_clock(self, t_s: float) -> None:
         """pace_realtime: the one place that reads the wall clock."""

@@ -416,7 +416,10 @@ def test_hydraulic_unit_holds_then_falls_back(scope):
                 if t > 0.095 + 0.0075 + 1e-9:
                     assert not is_release(out[0]), (t, out[0])
         assert hu.fallback[0] and hu.fault_codes[0] == FaultCode.COMMAND_TIMEOUT
-        assert hu.warning_lamp and 0.095 + 0.05 < hu.warning_lamp_t_s <= 0.095 + 0.05 + DT + 1e-9
+        fb = next(e for e in hu.events if e["kind"] == "fallback")
+        assert hu.warning_lamp and 0.095 + 0.05 < fb["t_s"] <= 0.095 + 0.05 + DT + 1e-9
+        # (the bench sends no pressure frames: the lamp is on from the pressure timeout already)
+        assert hu.warning_lamp_t_s <= fb["t_s"]
         assert out[0] is None
         if scope == "all":
             assert all(hu.fallback) and out == [None] * 4
