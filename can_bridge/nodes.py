@@ -1465,8 +1465,9 @@ class HydraulicUnitNode:
                     combined = list(eff)
                 for i in range(n):
                     # a wheel without a fresh command of its own is never dumped by the coordinator
-                    # (e.g. select-low copying the partner's DECREASE onto a stale rear wheel)
-                    if state[i] != "fresh" and is_release(combined[i]):
+                    # (e.g. select-low copying the partner's DECREASE onto a stale rear wheel);
+                    # a fallen-back rear wheel on the axle's valid data (scope "axle") may be
+                    if state[i] != "fresh" and not self._axle_ok[i] and is_release(combined[i]):
                         combined[i] = HOLD
                 self._coord_out = combined
                 ages = [
