@@ -12,17 +12,28 @@
   coordinator (if any) on what it hears on the bus, applies the fallbacks, hands the commands to
   the brake model and sends BRAKE_PRESSURE_<wheel> and ABS_STATUS.
 
-Safety rules (what "brakes are never released because data went missing" means here):
+Safety rules (what "brakes are never released because data went missing" means here; the
+fault reactions as a table: can_bridge/README.md):
 
 1. A controller node whose own wheel speed is older than ``stale_after_s`` does not step its
-   controller; it repeats its last command with every valve command turned into HOLD (a pressure
-   or torque demand is repeated unchanged). It never sends DECREASE then.
-2. After ``wheel_speed_timeout_s`` without a good own sample (or a stuck sensor, or too few valid
-   wheels for the reference speed) it falls back for good: command DRIVER (None: the wheel
-   cylinder follows the master cylinder), FALLBACK = 1, fault code set.
-3. The hydraulic unit applies the same two rules to the command frames it receives
-   (``command_stale_s`` -> HOLD, ``command_timeout_s`` -> None), and forces None on every wheel
-   that has fallen back (on all wheels with ``fallback_scope = "all"``), after the coordinator.
+   controller; it repeats HOLD (whatever its last command was: a repeated demand may ask for less
+   than the wheel has). It never sends DECREASE then.
+2. After ``wheel_speed_timeout_s`` without a good own sample (or a stuck sensor, too few valid
+   wheels for the reference speed, or a reference speed that lost track) it falls back for good:
+   command DRIVER (None: the wheel cylinder follows the master cylinder), FALLBACK = 1, fault
+   code set.
+3. The hydraulic unit applies the same rules to the command frames it receives: a late command
+   (``command_stale_s``) or one sent with FRESH = 0 is HOLD; after ``stale_hold_max_s`` without a
+   frame, or max(``stale_hold_max_s``, ``wheel_speed_timeout_s``) without a fresh one, the
+   driver's pressure; after ``command_timeout_s`` a latched fallback. It forces None on every
+   wheel that fell back, after the coordinator (``fallback_scope``: "axle" keeps the rear axle's
+   select-low for a fallen-back rear wheel, "wheel" only that wheel, "all" every wheel), and the
+   coordinator never dumps a wheel without a fresh command of its own.
+4. Pressure readings carry their age: older than 1.5 pressure periods the unit (and a node, for
+   its own wheel) uses :class:`PressureEstimate`, the valve model; older than
+   ``pressure_timeout_s`` the lamp goes on (PRESSURE_TIMEOUT), ABS continues on the estimate.
+5. Every node's clock is a :class:`MonotonicClock`; ``HydraulicUnitNode.update`` and the
+   coordinator raise on no sequence of frames, times and command types.
 
 No node raises on a malformed frame: :meth:`BusView.feed` counts it and drops it.
 """

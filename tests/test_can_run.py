@@ -506,10 +506,10 @@ def test_which_controller_runs_on_which_wheel_is_configuration():
 
 def test_a_failed_start_leaves_no_bus_open(tmp_path):
     """The log file cannot be opened (after the buses were): reset() closes what it opened."""
-    path = build_path(
-        scenarios.load(SPLIT),
-        {"enabled": True, "log_file": str(tmp_path / "no" / "such" / "dir.asc")},
-    )
+    folder = tmp_path / "gone"
+    folder.mkdir()
+    path = build_path(scenarios.load(SPLIT), {"enabled": True, "log_file": str(folder / "x.asc")})
+    folder.rmdir()  # (validation checked it; it went away before the run started)
     with pytest.raises(OSError):
         path.reset()
     assert open_buses() == [] and open_virtual_channels() == []
