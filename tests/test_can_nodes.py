@@ -371,6 +371,7 @@ def _cmd(
     bar: float = 0.0,
     fallback: int = 0,
     code: int = 0,
+    fresh: int = 1,
 ) -> None:
     bench.send(
         dbc.command_message(wheel),
@@ -379,7 +380,7 @@ def _cmd(
             "VALVE_MODE": mode,
             "ACTIVE": int(kind != 0),
             "FALLBACK": fallback,
-            "FRESH": 1,
+            "FRESH": fresh,
             "PRESSURE_DEMAND": bar,
             "TORQUE_DEMAND": 0.0,
             "FAULT_CODE": code,
@@ -606,3 +607,196 @@ def test_frame_deep_copy_is_the_messages_deep_copy():
     ch = ["mutable", "channel"]
     g = copy.deepcopy(Frame(arbitration_id=1, data=b"\x01", channel=ch, is_extended_id=False))
     assert g.channel == ch and g.channel is not ch
+
+
+# ------------------------------------------------------------------------------------------------
+# the safety layer: stale demands, FRESH=0, select-low, FD frames, pressure estimate, clocks
+
+
+def _hu_with(bench: Bench, coordinator=None, **settings) -> HydraulicUnitNode:
+    codec = Codec()
+    bus = bench.node_bus()
+    return HydraulicUnitNode(
+        bus=bus,
+        wheels=dbc.WHEEL_KEYS,
+        port=Port(codec, bus=bus, name="hu"),
+        settings=HydraulicUnitSettings(**settings),
+        view_settings=ControllerNodeSettings(),
+        command_stale_s=[0.0075] * 4,
+        coordinator=coordinator,
+        fallback_scope="axle",
+        nominal_radius_m=0.316,
+    )
+
+
+def test_a_stale_demand_is_held_then_the_driver_gets_through():
+    """A PressureDemand of 0 bar against a 150 bar master, then no command frame (command timeout
+    2 s): HOLD from command_stale_s, the driver's pressure after stale_hold_max_s (lamp on,
+    COMMAND_TIMEOUT), the demand again with the next fresh frame; never 2 s at 0 bar."""
+    with Bench() as bench:
+        hu = _hu_with(bench, command_timeout_s=2.0)
+        for w in dbc.WHEEL_KEYS:
+            _cmd(bench, w, 0.0, kind=dbc.KIND_PRESSURE, bar=0.0)
+        seen = {}
+        for k in range(round(0.3 / DT)):
+            t = k * DT
+            if k % 20 == 0:
+                for w in dbc.WHEEL_KEYS:
+                    bench.pressure(t, w, 150.0, 150.0)
+            hu.poll(t)
+            hu.update(t, combine_due=k % 10 == 0)
+            seen[round(t, 4)] = hu.applied[0]
+        assert seen[0.0] == PressureDemand(0.0) and seen[0.03] == ValveCommand(ValveMode.HOLD)
+        assert all(c is None for t, c in seen.items() if t > 0.0505)
+        assert hu.warning_lamp and hu.degraded_codes[0] == FaultCode.COMMAND_TIMEOUT
+        assert not hu.fallback[0]  # not latched before command_timeout_s
+        _cmd(bench, "fl", 0.3, kind=dbc.KIND_PRESSURE, bar=20.0)
+        hu.poll(0.3)
+        hu.update(0.3, combine_due=True)
+        assert hu.applied[0] == PressureDemand(20e5)
+
+
+def test_fresh0_decrease_is_applied_as_hold():
+    """A node's frame with FRESH = 0 carrying DECREASE (or a demand) is applied as HOLD."""
+    with Bench() as bench:
+        hu = _hu_with(bench)
+        _cmd(bench, "fl", 0.0, kind=dbc.KIND_VALVE, mode=dbc.VALVE_DECREASE, fresh=0)
+        _cmd(bench, "fr", 0.0, kind=dbc.KIND_PRESSURE, bar=0.0, fresh=0)
+        _cmd(bench, "rl", 0.0, kind=dbc.KIND_VALVE, mode=dbc.VALVE_DECREASE)
+        hu.poll(0.0)
+        out = hu.update(0.0, combine_due=True)
+        assert out[0] == out[1] == ValveCommand(ValveMode.HOLD)
+        assert is_release(out[2])
+
+
+def test_select_low_never_copies_a_dump_onto_a_stale_rear_wheel():
+    """rl dumps on fresh data, rr's frames stop at 0.015 s: while rr is stale select-low gives it
+    HOLD, never rl's DECREASE; once rr fell back (command timeout) the rear axle is one again
+    (scope "axle": rr takes the axle's select-low command, fr standing in for it)."""
+    import abs_mj.controllers.rule_based as rb
+
+    with Bench() as bench:
+        hu = _hu_with(bench, coordinator=rb.AbsCoordinator(rb.RuleBasedParams()))
+        for k in range(0, 200, 10):
+            t = k * DT
+            for w in ("fl", "fr", "rl"):
+                mode = dbc.VALVE_DECREASE if w == "rl" else dbc.VALVE_HOLD
+                _cmd(bench, w, t, kind=dbc.KIND_VALVE, mode=mode)
+            if k < 40:
+                _cmd(bench, "rr", t, kind=dbc.KIND_VALVE, mode=dbc.VALVE_HOLD)
+            for w in dbc.WHEEL_KEYS:
+                bench.pressure(t, w, 50.0, 150.0)
+            hu.poll(t)
+            out = hu.update(t, combine_due=True) or hu.applied
+            if 0.015 + 0.0075 < t <= 0.015 + 0.05:
+                assert not is_release(out[3]), (t, out)
+            elif hu.fallback[3]:
+                assert out[3] == out[2], (t, out)
+        assert is_release(hu.applied[2]) and hu.fault_codes[3] == FaultCode.COMMAND_TIMEOUT
+
+
+def test_fd_frames_are_rejected():
+    """An FD frame with a DBC identifier and length is counted, never accepted as classic."""
+    from abs_mj.can_bridge.nodes import BusView
+
+    codec = Codec()
+    view = BusView(
+        codec,
+        wheels=dbc.WHEEL_KEYS,
+        settings=ControllerNodeSettings(),
+        listen=frozenset({dbc.WHEEL_SPEEDS_FRONT}),
+    )
+    name = dbc.WHEEL_SPEEDS_FRONT
+    data = codec.encode(name, {"WS_FL": 50.0, "WS_FR": 50.0}, counter=1)
+    assert view.feed(codec.frame_id(name), data, 0.0, is_fd=True) is None
+    assert view.counters["fd_frame"] == 1 and view.counters["accepted"] == 0
+    assert view.feed(codec.frame_id(name), data, 0.01) == name
+
+
+def test_pressure_estimate_is_the_valve_law_with_dead_time():
+    """The unit's estimate on the commands sent is the modulator's pressure (Li eq. (17), same
+    dead time), to float rounding."""
+    from abs_mj.brakes.hydraulics import HydraulicModulator
+    from abs_mj.can_bridge.nodes import PressureEstimate
+
+    rng = np.random.default_rng(3)
+    mod = HydraulicModulator(dt_s=DT, dead_time_s=0.035)
+    est = PressureEstimate(dead_time_s=0.035)
+    est.sync(0.0, mod.pressure_pa)
+    choices = [
+        None,
+        ValveCommand(ValveMode.HOLD),
+        ValveCommand(ValveMode.INCREASE),
+        ValveCommand(ValveMode.DECREASE),
+    ]
+    t, worst = 0.0, 0.0
+    for _ in range(120):  # a command every 5 ms for 0.6 s
+        cmd = choices[int(rng.integers(4))]
+        est.command(t, cmd)
+        for _ in range(10):
+            mod.step(master_pressure_pa=150e5, command=cmd)
+            t += DT
+        est.advance(t, 150e5)
+        worst = max(worst, abs(est.pressure_pa - mod.pressure_pa))
+    assert worst < 0.05e5, worst
+
+
+def test_unit_loses_pressure_frames_estimates_and_lights_the_lamp():
+    """Pressure frames stop at 0.05 s: the estimate from 1.5 periods on (no lamp yet), lamp and
+    PRESSURE_TIMEOUT after pressure_timeout_s; the wheel keeps its command (no fallback)."""
+    with Bench() as bench:
+        hu = _hu_with(bench)
+        for k in range(round(0.3 / DT)):
+            t = k * DT
+            if k % 10 == 0:
+                for w in dbc.WHEEL_KEYS:
+                    _cmd(bench, w, t, kind=dbc.KIND_VALVE, mode=dbc.VALVE_INCREASE)
+            if k % 20 == 0 and t < 0.05:
+                for w in dbc.WHEEL_KEYS:
+                    bench.pressure(t, w, 20.0, 150.0)
+            hu.poll(t)
+            hu.update(t, combine_due=k % 10 == 0)
+            if abs(t - 0.1) < DT / 2:
+                assert all(hu.pressure_estimated) and not hu.warning_lamp
+        assert hu.warning_lamp and 0.14 < hu.warning_lamp_t_s <= 0.146
+        assert hu.degraded_codes == [FaultCode.PRESSURE_TIMEOUT] * 4 and not any(hu.fallback)
+        assert 20e5 < hu.wheel_pressure_pa(0) <= 150e5  # the inlet stayed open: it rose
+
+
+def test_clocks_that_step_back_raise_nothing_and_ages_stay_positive():
+    """The unit's and a node's clock step back 0.5 s: absorbed (MonotonicClock), no exception, no
+    fallback for a healthy stream of frames."""
+    from abs_mj.can_bridge.nodes import MonotonicClock
+
+    c = MonotonicClock()
+    assert [c(0.0), c(1.0), c(0.5), c(0.6), c(float("nan"))] == [0.0, 1.0, 1.0, 1.1, 1.1]
+    with Bench() as bench:
+        hu = _hu_with(bench)
+        for k in range(0, 2000, 10):
+            t = k * DT - (0.5 if k >= 1000 else 0.0)
+            for w in dbc.WHEEL_KEYS:
+                _cmd(bench, w, t, kind=dbc.KIND_VALVE, mode=dbc.VALVE_HOLD)
+                bench.pressure(t, w, 20.0, 150.0)
+            hu.poll(t)
+            hu.update(t, combine_due=True)
+        assert not any(hu.fallback) and not hu.warning_lamp
+        assert hu.clock.steps_back == 1
+
+
+def test_reference_estimator_knows_when_it_lost_track():
+    """Every wheel far below v_ref for longer than lost_after_s (the accelerometer says the car
+    hardly decelerates): lost; wheels that come back to v_ref each cycle: never lost."""
+    from abs_mj.controllers.estimator import ReferenceSpeedEstimator
+
+    est = ReferenceSpeedEstimator()
+    for k in range(200):
+        t = 0.005 * k
+        est.update(t_s=t, wheel_speeds_mps=[20.0 if k < 10 else 10.0] * 3, accel_mps2=-1.0)
+    assert est.lost
+    est.reset()
+    for k in range(400):
+        t = 0.005 * k
+        v = 25.0 - 5.0 * t
+        slip = 0.3 if (k // 40) % 2 else 0.0  # 0.2 s deep slip, 0.2 s back at the speed
+        est.update(t_s=t, wheel_speeds_mps=[v * (1 - slip)] * 4, accel_mps2=-5.0)
+    assert not est.lost
