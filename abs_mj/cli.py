@@ -170,9 +170,14 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from abs_mj import replay
+    from abs_mj.log import read_run
 
-    print(replay.compare(args.a, args.b, top=args.top))
-    return 0
+    a = read_run(args.a, allow_truncated=args.allow_truncated)
+    b = read_run(args.b, allow_truncated=args.allow_truncated)
+    print(replay.compare(a, b, top=args.top))
+    # 1: only part of the runs could be compared (an incomplete log, or no common signal)
+    partial = bool(a.problem or b.problem) or not replay.signal_differences(a, b)
+    return 1 if partial else 0
 
 
 REPORT_MARKER = ".abs-mj-report"
@@ -390,13 +395,21 @@ def build_parser() -> argparse.ArgumentParser:
         "--allow-truncated", action="store_true", help="replay what an incomplete log holds"
     )
     p.set_defaults(fn=_cmd_replay)
-    p = sub.add_parser(
-        "compare", help="compare two run logs: metrics and the largest signal differences"
+    compare_help = (
+        "compare two run logs: metrics and the largest signal differences (exit 0: compared, "
+        "whether they differ or not; 1: compared only in part, an incomplete log with "
+        "--allow-truncated or no common signal; 2: a log unreadable or not an abs-mj run log)"
     )
+    p = sub.add_parser("compare", help=compare_help, description=compare_help)
     p.add_argument("a")
     p.add_argument("b")
     p.add_argument(
         "--top", type=_positive_int, default=12, help="how many signal differences to show"
+    )
+    p.add_argument(
+        "--allow-truncated",
+        action="store_true",
+        help="compare what an incomplete log holds (exit 1) instead of refusing it (exit 2)",
     )
     p.set_defaults(fn=_cmd_compare)
     p = sub.add_parser(

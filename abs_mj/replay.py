@@ -24,6 +24,7 @@ from abs_mj.errors import AbsMjError, ReplayError
 from abs_mj.interfaces import COMMAND_KINDS, encode_command
 from abs_mj.log import McapLogger, RunLog, decode_measurement, read_run, software_versions
 from abs_mj.log import model_file as _model_file
+from abs_mj.log.reader import RunLogError
 
 __all__ = [
     "CheckResult",
@@ -161,6 +162,30 @@ def _logged_steps(
         )
 
 
+_STEP_FIELDS = ("due", "command_kind", "command_value")
+
+
+def _check_steps(log: RunLog, steps: list[Any], wheels: Sequence[str]) -> None:
+    """Every /controller row decodes: a ``t_s`` and, per wheel, a measurement and a command."""
+    for i, step in enumerate(steps):
+        where = f"/controller[{i}]"
+        try:
+            if not isinstance(step, dict):
+                raise TypeError(f"not a JSON object: {str(step)[:40]}")
+            float(step["t_s"])
+            for w in wheels:
+                row = step[w]
+                decode_measurement(row, w)
+                for k in _STEP_FIELDS:
+                    if k not in row:
+                        raise KeyError(k)
+                int(row["command_kind"])
+                float(row["command_value"])
+        except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as exc:
+            what = f"no field {exc}" if isinstance(exc, KeyError) else str(exc)[:80]
+            raise RunLogError(log.path, f"{where} damaged: {what}") from None
+
+
 def check(log: RunLog | str, *, source: str = "auto") -> CheckResult:
     """Feed the logged measurements to fresh controllers; compare their commands with the logged ones.
 
@@ -171,6 +196,7 @@ def check(log: RunLog | str, *, source: str = "auto") -> CheckResult:
         log = read_run(log)
     if source not in ("auto", "measurements", "can"):
         raise ReplayError(f"source must be auto, measurements or can, got {source!r}")
+    log.check_contents(signals=False)
     scenario = log.scenario()
     wheels = log.wheels
     steps = log.control_steps
@@ -198,6 +224,7 @@ def check(log: RunLog | str, *, source: str = "auto") -> CheckResult:
         return _check_can(log, scenario, notes)
     if over_can:
         return _check_can_measurements(log, scenario, notes)
+    _check_steps(log, steps, wheels)  # the measurement path's rows (CAN rows hold frames)
     feed = ((t, m, d) for t, m, d, _ in _logged_steps(log))
     used = "measurements"
     logged = [
@@ -685,12 +712,18 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def compare(a: RunLog | str, b: RunLog | str, *, top: int = 12) -> str:
-    """Metrics side by side and the largest signal differences of two run logs, as text."""
+def compare(
+    a: RunLog | str, b: RunLog | str, *, top: int = 12, allow_truncated: bool = True
+) -> str:
+    """Metrics side by side and the largest signal differences of two run logs, as text. Raises
+    LogFileError (RunLogError) when either is not a readable abs-mj run log; an incomplete one is
+    compared as far as it goes with ``allow_truncated``."""
     if isinstance(a, str):
-        a = read_run(a, allow_truncated=True)
+        a = read_run(a, allow_truncated=allow_truncated)
     if isinstance(b, str):
-        b = read_run(b, allow_truncated=True)
+        b = read_run(b, allow_truncated=allow_truncated)
+    a.check_contents()
+    b.check_contents()
     lines = [
         f"A: {a.path}  ({a.run_info.get('scenario', '?')}, controller {a.run_info.get('controller', '?')})",
         f"B: {b.path}  ({b.run_info.get('scenario', '?')}, controller {b.run_info.get('controller', '?')})",

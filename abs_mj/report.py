@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from abs_mj.log import RunLog
+from abs_mj.log.reader import RunLogError
 
 __all__ = ["Report", "render_video", "summary_text", "write_report"]
 
@@ -90,6 +91,33 @@ def _parts(log: RunLog) -> Any | None:
         return None
 
 
+_PLOTTED = (
+    "t_s",
+    "speed_mps",
+    "omega_radps",
+    "radius_m",
+    "slip_x",
+    "pressure_pa",
+    "torque_nm",
+    "fz_n",
+    "mu_used",
+)
+"""Signals every report plots (a log without them is not an abs-mj run log)."""
+_PLOTTED_CAR = ("x_m", "y_m", "yaw_rad", "yaw_rate_radps")
+"""And those of the full car's path plot."""
+
+
+def _span(
+    v: np.ndarray, lo: float = math.inf, hi: float = -math.inf, pad: float = 0.0
+) -> tuple[float, float]:
+    """(min - pad, max + pad) of the finite values of ``v``, widened to (lo, hi); (0, 1) when
+    there are none (NaN rows, e.g. of a diverged run, are not drawn)."""
+    f = v[np.isfinite(v)]
+    if not len(f):
+        return (lo, hi) if math.isfinite(lo) and math.isfinite(hi) else (0.0, 1.0)
+    return min(lo, float(f.min()) - pad), max(hi, float(f.max()) + pad)
+
+
 def write_report(
     log: RunLog,
     out_dir: str | Path,
@@ -105,12 +133,21 @@ def write_report(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     plt = _plt()
+    log.check_contents()
     sig = log.signals
     if "t_s" not in sig or len(sig["t_s"]) < 2:
-        raise ValueError(f"{log.path}: too few samples to plot ({len(sig.get('t_s', ()))})")
+        raise RunLogError(
+            log.path, f"too few samples to plot ({len(sig.get('t_s', ()))} on /vehicle, /wheels)"
+        )
+    wheels = log.wheels
+    need = _PLOTTED + (_PLOTTED_CAR if len(wheels) > 1 else ())
+    missing = [k for k in need if k not in sig]
+    if missing:
+        raise RunLogError(
+            log.path, f"not an abs-mj run log: signals missing: {', '.join(missing[:6])}"
+        )
     files: list[Path] = []
     notes: list[str] = []
-    wheels = log.wheels
     t = sig["t_s"]
     parts = _parts(log)
     scenario_cfg = log.scenario_mapping()
@@ -255,13 +292,14 @@ def write_report(
             3, 1, figsize=(8, 8), dpi=110, gridspec_kw={"height_ratios": [1.3, 1, 1]}
         )
         x, y = sig["x_m"], sig["y_m"]
-        ylim = (min(-2.0, float(y.min()) - 0.5), max(2.0, float(y.max()) + 0.5))
+        ylim = _span(y, -2.0, 2.0, 0.5)
+        x_lo, x_hi = _span(x)
         if parts is not None:
             pad = 5.0
             try:
                 zones = parts.road.friction.zones(
-                    x_min_m=float(x.min()) - pad,
-                    x_max_m=float(x.max()) + pad,
+                    x_min_m=x_lo - pad,
+                    x_max_m=x_hi + pad,
                     y_min_m=ylim[0],
                     y_max_m=ylim[1],
                 )
@@ -284,7 +322,7 @@ def write_report(
         a1.plot(x, y, color="k", lw=1.4, label="CG path")
         a1.set(xlabel="x [m]", ylabel="y [m] (left)", title=f"Path and yaw: {_title(log)}")
         a1.set_ylim(*ylim)
-        a1.set_xlim(float(x.min()) - 1, float(x.max()) + 1)
+        a1.set_xlim(x_lo - 1, x_hi + 1)
         a1.legend(fontsize=8, loc="upper left")
         a1.grid(alpha=0.3)
         a2.plot(t, np.degrees(np.unwrap(sig["yaw_rad"]) - sig["yaw_rad"][0]), color="k", lw=1.2)

@@ -16,18 +16,8 @@ SCENARIOS_PER_CATEGORY = 12  # ~240 files
 LOGS_PER_CATEGORY = 4  # ~30 logs, 4 commands each
 FRAMES = 20_000
 
-# category -> why it fails today (exception, where raised)
-XFAIL = {
-    (
-        "log",
-        "tampered abs-mj log",
-    ): "report: ValueError 'too few samples to plot' (abs_mj/report.py:write_report), "
-    "KeyError and JSONDecodeError from abs_mj/log/reader.py (signals, wheels, metrics)",
-    (
-        "log",
-        "foreign MCAP",
-    ): "ValueError 'too few samples to plot' from abs_mj/report.py:write_report",
-}
+# category -> why it fails today (exception, where raised); empty: every category passes
+XFAIL: dict[tuple[str, str], str] = {}
 
 
 def _param(kind: str, category: str) -> pytest.param:

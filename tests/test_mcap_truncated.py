@@ -255,3 +255,97 @@ def test_interrupted_cli_run_finishes_the_file(tmp_path, monkeypatch, capsys):
     assert log.metadata["abs_mj.result"]["error"] == "interrupted"
     assert 0.35 < log.signals["t_s"][-1] < 0.45
     assert json.loads(log.attachments["scenario.json"])["name"] == "short_quarter"
+
+
+# -- MCAP files that are not (or no longer) abs-mj run logs -------------------------------------------
+
+
+def _foreign(path: Path, **kw) -> Path:
+    import fuzz_cases as fz
+
+    fz._write_foreign(path, **kw)
+    return path
+
+
+def _tampered(src: Path, dst: Path, **kw) -> Path:
+    import fuzz_cases as fz
+
+    fz._rewrite(src, dst, **kw)
+    return dst
+
+
+def test_foreign_mcap_is_not_a_run_log(full_log, tmp_path, capsys):
+    from abs_mj.log.reader import RunLogError
+
+    path = _foreign(tmp_path / "other.mcap")
+    log = read_run(path)
+    with pytest.raises(RunLogError) as exc:
+        log.check_contents()
+    assert str(exc.value) == (
+        f"{path}: not an abs-mj run log: no abs_mj.run metadata (written by another tool? "
+        f"topics: '/points')"
+    )
+    good = str(full_log[0])
+    report = ["report", str(path), "--video", "none", "--out", str(tmp_path / "r")]
+    for argv in (["compare", str(path), good], report):
+        assert cli.main(argv) == 2
+        err = capsys.readouterr().err
+        assert "not an abs-mj run log" in err and err.count(str(path)) == 1
+
+
+@pytest.mark.parametrize(
+    "kw, needle",
+    [
+        (
+            {"message": lambda tp, d: b"{}" if tp == "/wheels" else d},
+            "/wheels[0] damaged: no table",
+        ),
+        (
+            {"meta": lambda n, d: {**d, "wheels": "[fl"} if n == "abs_mj.run" else d},
+            "abs_mj.run.wheels damaged: not JSON",
+        ),
+        (
+            {"meta": lambda n, d: {**d, "wheels": json.dumps(list("abcdefg"))}},
+            "abs_mj.run.wheels damaged: expected 1 to 4 distinct wheel names",
+        ),
+        (
+            {"message": lambda tp, d: b'{"t_s": null}' if tp == "/vehicle" else d},
+            "/vehicle damaged: t_s is not finite and increasing",
+        ),
+        (
+            {"message": lambda tp, d: b'{"error": null}' if tp == "/metrics" else d},
+            "/metrics damaged: no metrics table",
+        ),
+    ],
+)
+def test_tampered_logs_name_the_topic_or_field(full_log, tmp_path, kw, needle):
+    from abs_mj.log.reader import RunLogError
+
+    log = read_run(_tampered(full_log[0], tmp_path / "t.mcap", **kw))
+    with pytest.raises(RunLogError) as exc:
+        log.check_contents()
+    msg = str(exc.value)
+    assert msg.startswith(f"{log.path}: ") and needle in msg and len(msg) < 400, msg
+
+
+def test_compare_exit_codes(full_log, tmp_path, capsys):
+    path, _ = full_log
+    assert cli.main(["compare", str(path), str(path)]) == 0
+    assert "identical" in capsys.readouterr().out
+    cut = _cut(path, tmp_path / "cut.mcap", path.stat().st_size // 2)
+    assert cli.main(["compare", str(cut), str(path)]) == 2
+    err = capsys.readouterr().err
+    assert str(cut) in err and "--allow-truncated" in err and len(err) < 400, err
+    assert cli.main(["compare", str(cut), str(path), "--allow-truncated"]) == 1
+    assert cli.main(["compare", str(tmp_path), str(path)]) == 2
+    assert "is a directory" in capsys.readouterr().err
+
+
+def test_error_messages_say_what_is_left_in_counts(full_log, tmp_path):
+    path, _ = full_log
+    cut = _cut(path, tmp_path / "cut.mcap", path.stat().st_size * 2 // 3)
+    with pytest.raises(TruncatedLogError) as exc:
+        read_run(cut)
+    msg = str(exc.value)
+    assert "complete chunk(s)" in msg and "messages" in msg and "metadata [" not in msg
+    assert len(msg) < 400, msg

@@ -91,3 +91,28 @@ def test_report_without_renderer_says_why(split_log, tmp_path, monkeypatch):
         "video skipped: no offscreen renderer (no OpenGL context could be created (test))" in n
         for n in notes
     )
+
+
+def test_report_of_a_damaged_or_foreign_log_is_a_clear_error(split_log, tmp_path):
+    """NaN positions are left out of the path plot; a log without the plotted signals, or with
+    too few samples, is a RunLogError naming the file (never a matplotlib error)."""
+    import re
+
+    import fuzz_cases as fz
+
+    from abs_mj.log.reader import RunLogError
+
+    def no_xy(topic: str, data: bytes) -> bytes:
+        if topic != "/vehicle":
+            return data
+        return re.sub(rb'("[xy]_m":)\s*-?[0-9.eE+-]+', rb"\1null", data)
+
+    nan_xy = tmp_path / "nan_xy.mcap"
+    fz._rewrite(split_log, nan_xy, message=no_xy)
+    rep = report.write_report(read_run(nan_xy), tmp_path / "rep", video="none")
+    assert any(p.name == "path.png" for p in rep.files)
+
+    no_vehicle = tmp_path / "no_vehicle.mcap"
+    fz._rewrite(split_log, no_vehicle, message=lambda tp, d: None if tp == "/vehicle" else d)
+    with pytest.raises(RunLogError, match=r"no_vehicle.mcap: too few samples to plot \(0"):
+        report.write_report(read_run(no_vehicle), tmp_path / "rep2", video="none")

@@ -38,6 +38,23 @@ from mcap.stream_reader import StreamReader, get_chunk_data_stream
 from abs_mj.errors import CorruptLogError, LogFileError, TruncatedLogError
 
 
+class RunLogError(LogFileError):
+    """The file reads as MCAP but is not (or no longer) an abs-mj run log: metadata, a topic or a
+    field the commands need is missing or damaged. The message is ``<file>: <problem>``."""
+
+    def __init__(self, path: str, problem: str) -> None:
+        super().__init__(path, problem)
+        self.args = (f"{path}: {problem}",)
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    try:
+        text = repr(value)
+    except (RecursionError, ValueError):
+        return f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 class _ShortRead(Exception):
     def __init__(self, pos: int, wanted: int, got: int) -> None:
         self.pos, self.wanted, self.got = pos, wanted, got
@@ -101,16 +118,35 @@ class RunLog:
         return (min(times) / 1e9, max(times) / 1e9) if times else None
 
     def describe(self) -> str:
+        """What could be read, in counts (one short line for error messages)."""
         rng = self.time_range_s()
         span = f", sim time {rng[0]:.3f}..{rng[1]:.3f} s" if rng else ""
-        parts = [
-            f"{self.chunks} complete chunk(s), {self.n_messages} messages on "
-            f"{len(self.messages)} topic(s){span}"
-        ]
-        parts.append(f"metadata {sorted(self.metadata) or 'none'}")
-        parts.append(f"attachments {sorted(self.attachments) or 'none'}")
-        parts.append("metrics: " + ("yes" if self.metrics is not None else "missing"))
-        return "; ".join(parts)
+        try:
+            metrics = "metrics" if self.metrics is not None else "no metrics"
+        except LogFileError:
+            metrics = "metrics damaged"
+        return f"{self.chunks} complete chunk(s), {self.n_messages} messages{span}, {metrics}"
+
+    # -- checks ------------------------------------------------------------------------------------
+    def _damaged(self, what: str, why: str) -> RunLogError:
+        return RunLogError(self.path, f"{what} damaged: {why}")
+
+    def check_contents(self, *, signals: bool = True) -> None:
+        """Raise :class:`RunLogError` unless the log holds what the commands read: the abs_mj.run
+        metadata, the wheel names, well-formed /vehicle and /wheels rows (with ``signals``) and,
+        when there is a /metrics message, its metrics table."""
+        if "abs_mj.run" not in self.metadata:
+            topics = ", ".join(sorted(self.messages)[:4]) or "none"
+            raise RunLogError(
+                self.path,
+                f"not an abs-mj run log: no abs_mj.run metadata (written by another tool? "
+                f"topics: {_short(topics, 80)})",
+            )
+        if not self.wheels:
+            raise RunLogError(self.path, "not an abs-mj run log: no wheel names (abs_mj.run)")
+        if signals:
+            self.signals  # noqa: B018  (decodes and checks the rows)
+        self.metrics  # noqa: B018
 
     # -- run information ---------------------------------------------------------------------------
     @property
@@ -123,17 +159,43 @@ class RunLog:
 
     @property
     def wheels(self) -> tuple[str, ...]:
+        """The wheel names (abs_mj.run "wheels", else the keys of the first /wheels row)."""
         if "wheels" in self.run_info:
-            return tuple(json.loads(self.run_info["wheels"]))
-        first = self.messages.get("/wheels")
-        return tuple(k for k in first[0][1] if k != "t_s") if first else ()
+            try:
+                names = json.loads(self.run_info["wheels"])
+            except ValueError:
+                raise self._damaged("abs_mj.run.wheels", "not JSON") from None
+        else:
+            first = self.messages.get("/wheels")
+            if not first:
+                return ()
+            if not isinstance(first[0][1], dict):
+                raise self._damaged("/wheels[0]", f"not a JSON object: {_short(first[0][1])}")
+            names = [k for k in first[0][1] if k != "t_s"]
+        ok = (
+            isinstance(names, list)
+            and 1 <= len(names) <= 4
+            and all(isinstance(n, str) and n for n in names)
+            and len(set(names)) == len(names)
+        )
+        if not ok:
+            raise self._damaged(
+                "abs_mj.run.wheels", f"expected 1 to 4 distinct wheel names, got {_short(names)}"
+            )
+        return tuple(names)
 
     def scenario_mapping(self) -> dict[str, Any]:
         if "scenario.json" not in self.attachments:
             raise LogFileError(
                 self.path, "no scenario.json attachment: this log cannot be rerun", self
             )
-        return json.loads(self.attachments["scenario.json"])
+        try:
+            data = json.loads(self.attachments["scenario.json"])
+        except (ValueError, RecursionError) as exc:
+            raise self._damaged("scenario.json", f"not JSON ({str(exc)[:60]})") from None
+        if not isinstance(data, dict):
+            raise self._damaged("scenario.json", f"not a JSON object: {_short(data)}")
+        return data
 
     def scenario(self) -> Any:
         """The run's scenario rebuilt from the stored mapping (validated again)."""
@@ -155,12 +217,20 @@ class RunLog:
     @property
     def result(self) -> dict[str, Any] | None:
         v = self.topic("/metrics")
-        return v[-1] if v else None
+        if not v:
+            return None
+        if not isinstance(v[-1], dict):
+            raise self._damaged("/metrics", f"not a JSON object: {_short(v[-1])}")
+        return v[-1]
 
     @property
     def metrics(self) -> dict[str, Any] | None:
         r = self.result
-        return r["metrics"] if r is not None else None
+        if r is None:
+            return None
+        if not isinstance(r.get("metrics"), dict):
+            raise self._damaged("/metrics", f"no metrics table (keys {_short(sorted(r))})")
+        return r["metrics"]
 
     @property
     def control_steps(self) -> list[dict[str, Any]]:
@@ -188,16 +258,48 @@ class RunLog:
             n = min(len(veh), len(whl))
             out: dict[str, np.ndarray] = {}
             if veh:
+                _check_rows(self, "/vehicle", veh[:n])
                 for k in veh[0]:
-                    out[k] = np.array([_f(r.get(k)) for r in veh[:n]], dtype=float)
+                    out[k] = self._column("/vehicle", k, [r.get(k) for r in veh[:n]])
+                t = out.get("t_s")
+                if (
+                    t is not None
+                    and len(t)
+                    and not (np.all(np.isfinite(t)) and np.all(np.diff(t) >= 0.0))
+                ):
+                    raise self._damaged("/vehicle", "t_s is not finite and increasing")
             wheels = self.wheels
             if whl and wheels:
+                _check_rows(self, "/wheels", whl[:n])
+                for i, r in enumerate(whl[:n]):
+                    for w in wheels:
+                        if not isinstance(r.get(w), dict):
+                            raise self._damaged(
+                                f"/wheels[{i}]", f"no table for wheel {w!r} (wheels {list(wheels)})"
+                            )
                 for k in whl[0][wheels[0]]:
-                    out[k] = np.array(
-                        [[_f(r[w].get(k)) for w in wheels] for r in whl[:n]], dtype=float
-                    ).reshape(n, len(wheels))
+                    col = self._column("/wheels", k, [r[w].get(k) for r in whl[:n] for w in wheels])
+                    out[k] = col.reshape(n, len(wheels))
             self._signals = out
         return self._signals
+
+    def _column(self, topic: str, key: str, values: list[Any]) -> np.ndarray:
+        try:
+            return np.array([_f(v) for v in values], dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            bad = next(v for v in values if not _is_number(v))
+            raise self._damaged(f"{topic}.{key}", f"not a number: {_short(bad)}") from None
+
+
+def _is_number(v: Any) -> bool:
+    return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+
+
+def _check_rows(log: RunLog, topic: str, rows: list[Any]) -> None:
+    """Every row a JSON object (the signal columns are made of its fields)."""
+    for i, r in enumerate(rows):
+        if not isinstance(r, dict):
+            raise log._damaged(f"{topic}[{i}]", f"not a JSON object: {_short(r)}")
 
 
 def _f(v: Any) -> float:
@@ -224,6 +326,10 @@ def read_run(
             f: IO[bytes] = open(path, "rb")
         except FileNotFoundError:
             raise LogFileError(name, "no such file") from None
+        except IsADirectoryError:
+            raise RunLogError(name, "is a directory, not an MCAP run log") from None
+        except OSError as exc:
+            raise RunLogError(name, f"cannot open: {exc.strerror or type(exc).__name__}") from None
         own = True
     else:
         f, name, own = path, getattr(path, "name", "<stream>"), False
@@ -345,7 +451,7 @@ def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | 
                     problems.append(
                         f"chunk at byte {chunk_at} ({rec.message_start_time / 1e9:.3f}"
                         f"..{rec.message_end_time / 1e9:.3f} s) is damaged and was "
-                        f"skipped: {type(exc).__name__}: {exc}"
+                        f"skipped: {type(exc).__name__}: {str(exc)[:50]}"
                     )
                 else:
                     log.chunks += 1
@@ -384,7 +490,9 @@ def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | 
             )
     except (McapError, ValueError, struct_error) as exc:
         corrupt = True
-        problems.append(f"damaged data after byte {last_good}: {type(exc).__name__}: {exc}")
+        problems.append(
+            f"damaged data after byte {last_good}: {type(exc).__name__}: {str(exc)[:60]}"
+        )
     if log.complete and stats is not None and not corrupt:
         counts = {topic: len(v) for topic, v in log.messages.items()}
         if topics is None and stats.message_count != sum(counts.values()):
@@ -417,5 +525,13 @@ def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | 
         log.problem = "; ".join(problems)
         if not allow_truncated:
             cls = CorruptLogError if corrupt else TruncatedLogError
-            raise cls(name, log.problem, log)
+            raise cls(name, _brief(problems), log)
     return log
+
+
+def _brief(problems: list[str], limit: int = 160) -> str:
+    """The first problem, cut to ``limit`` characters, and how many more there are (the error
+    message stays short; ``log.problem`` keeps them all)."""
+    first = problems[0] if len(problems[0]) <= limit else problems[0][: limit - 3] + "..."
+    more = len(problems) - 1
+    return first + (f" (and {more} more problem{'s' if more > 1 else ''})" if more else "")
