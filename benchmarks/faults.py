@@ -6,8 +6,8 @@ Cases (rule_based ABS on four CAN controller nodes):
 
 * ``pressure_all``: every BRAKE_PRESSURE_* frame lost from 0.3 s (split mu): distance, stopped,
   speed at the end, longest time every wheel is below 1 bar while braking;
-* ``pressure_fl_split`` / ``pressure_fl_dry``: fl's pressure frames lost from 0.3 s, on split mu
-  and on a dry 100 km/h stop, against the healthy CAN stop;
+* ``pressure_front_split`` / ``pressure_front_dry``: one front wheel's pressure frames lost from
+  0.3 s (fl, then fr), on split mu and on a dry 100 km/h stop, against the healthy CAN stop;
 * ``stale_demand``: the hydraulic unit alone (command_timeout_s = 2 s, the longest allowed), one
   PressureDemand of 0 bar then no command frame, master 150 bar: how long the wheel's command
   stays below the driver's;
@@ -102,19 +102,22 @@ def case_pressure_all() -> None:
     show("split mu, every BRAKE_PRESSURE frame lost from 0.3 s", summary(run(SPLIT, lost)[0]), base)
 
 
-def _fl_lost(name: str) -> None:
+def _front_lost(name: str) -> None:
     base = summary(run(name)[0])
-    lost = {"faults": {"messages": ["BRAKE_PRESSURE_FL"], "drop_rate": 1.0, "start_s": 0.3}}
     show(f"{name}, healthy CAN", base)
-    show(f"{name}, fl's BRAKE_PRESSURE frames lost from 0.3 s", summary(run(name, lost)[0]), base)
+    for w in ("fl", "fr"):
+        lost = {"faults": {"messages": [f"BRAKE_PRESSURE_{w.upper()}"], "drop_rate": 1.0}}
+        lost["faults"]["start_s"] = 0.3
+        d = summary(run(name, lost)[0])
+        show(f"{name}, {w}'s BRAKE_PRESSURE frames lost from 0.3 s", d, base)
 
 
-def case_pressure_fl_split() -> None:
-    _fl_lost(SPLIT)
+def case_pressure_front_split() -> None:
+    _front_lost(SPLIT)
 
 
-def case_pressure_fl_dry() -> None:
-    _fl_lost(DRY)
+def case_pressure_front_dry() -> None:
+    _front_lost(DRY)
 
 
 def case_stale_demand() -> None:
@@ -182,16 +185,22 @@ def case_stuck_rl() -> None:
     base = summary(run(SPLIT)[0], after_s=1.0)
     show("split mu, healthy CAN", base)
     stuck = {"sensor": {"rl": {"mode": "stuck", "start_s": 1.0}}}
+    from abs_mj.errors import ScenarioError
+
     for scope in ("axle", "wheel"):
         spec = {"fallback_scope": scope, "faults": stuck}
-        d = summary(run(SPLIT, spec)[0], after_s=1.0)
+        try:
+            d = summary(run(SPLIT, spec)[0], after_s=1.0)
+        except ScenarioError as exc:  # (a checkout from before the scope existed)
+            print(f"fallback_scope {scope}: {exc}")
+            continue
         show(f"split mu, rl sensor stuck from 1.0 s, fallback_scope {scope}", d, base)
 
 
 CASES = {
     "pressure_all": case_pressure_all,
-    "pressure_fl_split": case_pressure_fl_split,
-    "pressure_fl_dry": case_pressure_fl_dry,
+    "pressure_front_split": case_pressure_front_split,
+    "pressure_front_dry": case_pressure_front_dry,
     "stale_demand": case_stale_demand,
     "stuck_rl": case_stuck_rl,
 }
