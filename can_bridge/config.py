@@ -19,6 +19,7 @@ names)::
     python_can_config = false  # true: python-can's config file / CAN_* env vars fill what is not given
     rx_timeout_s = 0.05        # real buses only: wall-clock wait for frames in flight per exchange
     [can.bus.options]          # any further keyword arguments for can.Bus (numbers, strings, booleans)
+                               # virtual: rx_queue_size only; receive_own_messages, fd: false
 
     [can.sensor]               # sensor node (wheel-speed sensors, inertial sensor)
     wheel_speed_period_s = 0.01
@@ -396,6 +397,13 @@ def _bus(where: str, spec: Any) -> BusSettings:
                 f"{where}.options.receive_own_messages: must be false (or left out); the "
                 f"lockstep exchange counts on each node not hearing its own frames"
             )
+        if interface == "virtual":
+            for k in opts:
+                if k not in _VIRTUAL_OPTIONS:
+                    raise ScenarioError(
+                        f"{where}.options.{k}: not an option of the virtual bus (it would be "
+                        f"ignored); allowed: {list(_VIRTUAL_OPTIONS)}"
+                    )
         if interface in ("virtual", "") and opts.get("fd", False) is not False:
             raise ScenarioError(
                 f"{where}.options.fd: must be false (or left out) on the virtual bus: the DBC "
@@ -403,6 +411,10 @@ def _bus(where: str, spec: Any) -> BusSettings:
             )
         kw["options"] = MappingProxyType(dict(opts))
     return BusSettings(**kw, where=where)
+
+
+_VIRTUAL_OPTIONS = ("fd", "receive_own_messages", "rx_queue_size")
+"""What python-can's VirtualBus takes from a TOML table (the rest it ignores silently)."""
 
 
 def _check_backend(where: str, interface: str, channel: str, from_config: bool) -> None:

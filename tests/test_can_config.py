@@ -20,7 +20,7 @@ def test_defaults():
     assert cfg == CanConfig()
     assert cfg.enabled is False and cfg.bus.interface == "virtual" and cfg.bus.channel == ""
     assert cfg.sensor.wheel_speed_period_s == 0.01 and cfg.sensor.accel_period_s == 0.01
-    assert cfg.fallback_scope == "all"
+    assert cfg.fallback_scope == "axle"
     assert not cfg.faults.any
     with pytest.raises(dataclasses.FrozenInstanceError):
         cfg.enabled = True
@@ -74,8 +74,8 @@ def test_full_section():
         ({"enable": True}, "x.toml: can.enable: unknown field; allowed: ["),
         ({"enabled": 1}, "x.toml: can.enabled: expected a boolean"),
         (
-            {"fallback_scope": "axle"},
-            "x.toml: can.fallback_scope: 'axle' is not allowed; allowed: ['all', 'wheel']",
+            {"fallback_scope": "car"},
+            "x.toml: can.fallback_scope: 'car' is not allowed; allowed: ['axle', 'wheel', 'all']",
         ),
         (
             {"bus": {"interface": "nosuch"}},
@@ -147,6 +147,7 @@ def test_full_section():
             "x.toml: can.bus.options.receive_own_messages: must be false",
         ),
         ({"bus": {"options": {"fd": True}}}, "x.toml: can.bus.options.fd: must be false"),
+        ({"bus": {"options": {"x": 1}}}, "x.toml: can.bus.options.x: not an option of the virtual"),
     ],
 )
 def test_rejections_name_where_field_and_allowed(spec, needle):
