@@ -46,7 +46,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
     print("Scenarios (abs-mj run NAME, or a path to your own .toml):")
     for name in scenarios.names(args.tag):
-        sc = scenarios.load(name)
+        sc = scenarios.load(name, validate=False)  # the names and texts: no parts to build
         print(f"  {name:36s} {sc.description}")
         if sc.follows:
             print(f"  {'':36s}   follows: {sc.follows}")
