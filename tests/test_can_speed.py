@@ -59,6 +59,21 @@ def _run(name: str, *, fast: bool, max_time_s: float, spec=None):
     [
         ("split_mu_100_can", 2.0, None),
         ("split_mu_100_can_faults", 2.0, None),
+        # the safety layer's thresholds: held commands let the driver in, pressure estimated
+        (
+            "split_mu_100_can",
+            1.5,
+            {
+                "enabled": True,
+                "hydraulic_unit": {"stale_hold_max_s": 0.02, "command_timeout_s": 0.2},
+                "faults": {
+                    "start_s": 0.5,
+                    "messages": ["BRAKE_CMD_RR", "BRAKE_PRESSURE_FL"],
+                    "burst_rate": 0.05,
+                    "burst_frames": 50,
+                },
+            },
+        ),
         # a bus so bad that commands go stale and time out: the unit's thresholds are crossed
         (
             "split_mu_100_can",
@@ -199,7 +214,7 @@ def _drive_hu(*, scope: str, with_coordinator: bool, fast: bool, seed: int):
         return out, dict(hu.counters), hu.events, hu.fallback, hu.fault_codes, hu.warning_lamp_t_s
 
 
-@pytest.mark.parametrize("scope", ["all", "wheel"])
+@pytest.mark.parametrize("scope", ["all", "wheel", "axle"])
 @pytest.mark.parametrize("with_coordinator", [False, True])
 def test_hydraulic_unit_fast_path_is_the_full_evaluation(scope, with_coordinator):
     for seed in (1, 2, 3):
