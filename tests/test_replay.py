@@ -253,3 +253,25 @@ def test_can_run_replays_frame_for_frame(tmp_path, name, max_time):
     bad = replay.check(log)
     assert not bad.ok and "wheel" in bad.mismatch
     assert replay.check(log, source="measurements").ok  # the logged measurements are untouched
+
+
+def test_check_of_damaged_control_rows_names_the_row(logs, tmp_path, capsys):
+    """/controller rows without a wheel's command: one clear error (exit 2), no KeyError."""
+    import fuzz_cases as fz
+
+    src = logs["quarter_li_defined_road"][0]
+
+    def drop_command(topic: str, data: bytes) -> bytes:
+        if topic != "/controller":
+            return data
+        row = json.loads(data)
+        for v in row.values():
+            if isinstance(v, dict):
+                v.pop("command_kind", None)
+        return json.dumps(row).encode()
+
+    bad = tmp_path / "bad.mcap"
+    fz._rewrite(src, bad, message=drop_command)
+    assert cli.main(["replay", "--check", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}: /controller[0] damaged: no field 'command_kind'" in err, err
