@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
-import scipy.signal
 
 from abs_mj.errors import ParameterError
 
@@ -673,6 +672,8 @@ def psd_welch(
         raise ParameterError(
             f"psd_welch: nperseg must be an integer in [8, {x.size}], got {nperseg!r}"
         )
+    import scipy.signal  # 0.8 s to import, and only the PSD check of a profile needs it
+
     n, gd = scipy.signal.welch(
         z,
         fs=1.0 / dx,
