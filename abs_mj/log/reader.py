@@ -460,9 +460,8 @@ def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | 
                 if index and sorted(rec.records) != want:
                     corrupt = True
                     problems.append(
-                        f"the message index of channel {rec.channel_id} after the "
-                        f"chunk at byte {chunk_at} does not match the chunk's messages "
-                        f"(damaged index; the messages themselves are intact)"
+                        f"the message index of channel {rec.channel_id} after the chunk at "
+                        f"byte {chunk_at} is damaged (the messages are intact)"
                     )
             else:
                 if isinstance(rec, Footer):
@@ -515,9 +514,8 @@ def _read(f: IO[bytes], name: str, *, allow_truncated: bool, topics: set[str] | 
         if summary is not None and zlib.crc32(summary) != footer.summary_crc:
             corrupt = True
             problems.append(
-                f"the summary section (byte {footer.summary_start} on) fails its CRC: "
-                f"the index a seeking reader (Foxglove) uses is damaged; the data "
-                f"section read fine"
+                f"the summary section (byte {footer.summary_start} on, the index Foxglove "
+                f"seeks with) fails its CRC; the data section read fine"
             )
     if problems:
         log.complete = log.complete and not corrupt
