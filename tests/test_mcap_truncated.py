@@ -257,7 +257,7 @@ def test_interrupted_cli_run_finishes_the_file(tmp_path, monkeypatch, capsys):
     assert json.loads(log.attachments["scenario.json"])["name"] == "short_quarter"
 
 
-# -- MCAP files that are not (or no longer) abs-mj run logs -------------------------------------------
+# -- MCAP files that are not (or no longer) abs-mj run logs ---------------------------------------
 
 
 def _foreign(path: Path, **kw) -> Path:
