@@ -62,6 +62,15 @@ class UsageError(AbsMjError, ValueError):
     """A command was given arguments that cannot work together (the message says which)."""
 
 
+class RunLogError(LogFileError):
+    """The file reads as MCAP but is not (or no longer) an abs-mj run log: metadata, a topic or a
+    field the commands need is missing or damaged. The message is ``<file>: <problem>``."""
+
+    def __init__(self, path: str, problem: str) -> None:
+        super().__init__(path, problem)
+        self.args = (f"{path}: {problem}",)
+
+
 class ReplayError(AbsMjError, ValueError):
     """A log cannot be replayed (no scenario, no control steps, unknown controller...)."""
 

@@ -20,11 +20,10 @@ from typing import Any
 
 import numpy as np
 
-from abs_mj.errors import AbsMjError, ReplayError
+from abs_mj.errors import AbsMjError, ReplayError, RunLogError
 from abs_mj.interfaces import COMMAND_KINDS, encode_command
 from abs_mj.log import McapLogger, RunLog, decode_measurement, read_run, software_versions
 from abs_mj.log import model_file as _model_file
-from abs_mj.log.reader import RunLogError
 
 __all__ = [
     "CheckResult",

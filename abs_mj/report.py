@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from abs_mj.errors import RunLogError
 from abs_mj.log import RunLog
-from abs_mj.log.reader import RunLogError
 
 __all__ = ["Report", "render_video", "summary_text", "write_report"]
 

@@ -368,9 +368,6 @@ class Patch:
         if not self.y0_m < self.y1_m:
             raise _FieldError("Patch", "y1_m", f"must be > y0_m = {self.y0_m!r}, got {self.y1_m!r}")
 
-    def contains(self, *, x_m: float, y_m: float) -> bool:
-        return self.x0_m <= x_m < self.x1_m and self.y0_m <= y_m < self.y1_m
-
 
 @dataclass(frozen=True, kw_only=True)
 class Patches(_FrictionBase):

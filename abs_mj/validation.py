@@ -9,6 +9,12 @@ from typing import Any
 from abs_mj.errors import ParameterError
 
 
+def shown(value: Any, limit: int = 60) -> str:
+    """``repr(value)``, cut to ``limit`` characters: a message quotes what it got, not a file."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[: limit - 15]}... ({len(text)} chars)"
+
+
 def param_error(owner: str, name: str, message: str) -> ParameterError:
     """A ParameterError for ``owner.name`` that also carries the bare field and reason, so a caller
     that knows the file and section (a scenario's ``[brakes]``) can name them instead."""
@@ -34,30 +40,30 @@ def check_range(
     rb = ")" if hi_open else "]"
     allowed = f"must be a number in {lb}{lo:g}, {hi:g}{rb}{' ' + unit if unit else ''}"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise param_error(owner, name, f"{allowed}, got {value!r}")
+        raise param_error(owner, name, f"{allowed}, got {shown(value)}")
     v = float(value)
     ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
     if not ok:
-        raise param_error(owner, name, f"{allowed}, got {value!r}")
+        raise param_error(owner, name, f"{allowed}, got {shown(value)}")
     return v
 
 
 def check_int(owner: str, name: str, value: Any, lo: int, hi: int) -> int:
     """``value`` as an int in [lo, hi] (a bool is not an int here)."""
     if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise param_error(owner, name, f"must be an integer in [{lo}, {hi}], got {value!r}")
+        raise param_error(owner, name, f"must be an integer in [{lo}, {hi}], got {shown(value)}")
     return value
 
 
 def check_bool(owner: str, name: str, value: Any) -> bool:
     """``value``, which must be True or False."""
     if not isinstance(value, bool):
-        raise param_error(owner, name, f"must be true or false, got {value!r}")
+        raise param_error(owner, name, f"must be true or false, got {shown(value)}")
     return value
 
 
 def check_choice(owner: str, name: str, value: Any, allowed: tuple[str, ...]) -> str:
     """``value``, which must be one of ``allowed``."""
     if value not in allowed:
-        raise param_error(owner, name, f"must be one of {list(allowed)}, got {value!r}")
+        raise param_error(owner, name, f"must be one of {list(allowed)}, got {shown(value)}")
     return value

@@ -1864,6 +1864,7 @@ def run_frame_case(fc: FrameCase, stats: FrameStats) -> None:
             is_extended_id=ext,
             is_remote_frame=rem,
             is_error_frame=err,
+            is_fd=fd,
         )
         if acc and fd:
             stats.findings["FD frame accepted as classic (BusView.feed)"] += 1

@@ -27,7 +27,7 @@ def test_version(capsys):
             "unknown controller 'bogus'",
         ),
         (["matrix", "--controller", "bogus"], "--controller: unknown controller 'bogus'"),
-        (["info", "."], ": Is a directory"),
+        (["info", "."], ": is a directory, not an MCAP run log"),
         (["recover", "nope.mcap", "out.mcap"], "nope.mcap: No such file or directory"),
     ],
 )

@@ -275,7 +275,7 @@ def _tampered(src: Path, dst: Path, **kw) -> Path:
 
 
 def test_foreign_mcap_is_not_a_run_log(full_log, tmp_path, capsys):
-    from abs_mj.log.reader import RunLogError
+    from abs_mj.errors import RunLogError
 
     path = _foreign(tmp_path / "other.mcap")
     log = read_run(path)
@@ -319,7 +319,7 @@ def test_foreign_mcap_is_not_a_run_log(full_log, tmp_path, capsys):
     ],
 )
 def test_tampered_logs_name_the_topic_or_field(full_log, tmp_path, kw, needle):
-    from abs_mj.log.reader import RunLogError
+    from abs_mj.errors import RunLogError
 
     log = read_run(_tampered(full_log[0], tmp_path / "t.mcap", **kw))
     with pytest.raises(RunLogError) as exc:

@@ -100,7 +100,7 @@ def test_report_of_a_damaged_or_foreign_log_is_a_clear_error(split_log, tmp_path
 
     import fuzz_cases as fz
 
-    from abs_mj.log.reader import RunLogError
+    from abs_mj.errors import RunLogError
 
     def no_xy(topic: str, data: bytes) -> bytes:
         if topic != "/vehicle":

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from abs_mj.validation import check_bool, check_int, check_range, param_error
+from abs_mj.validation import check_bool, check_int, check_range, param_error, shown
 
 BAR_PA = 1.0e5  # 1 bar in Pa: Li et al. 2020 eq. (17) is written in bar
 PA_TO_BAR = 1.0e-5
@@ -257,7 +257,7 @@ class BrakeParams:
         check_range(o, "dead_time_s", self.dead_time_s, 0.0, 0.1, "s")
         if self.actuator not in ACTUATORS:
             raise param_error(
-                o, "actuator", f"must be one of {', '.join(ACTUATORS)}, got {self.actuator!r}"
+                o, "actuator", f"must be one of {', '.join(ACTUATORS)}, got {shown(self.actuator)}"
             )
         if self.regen is not None:
             if not isinstance(self.regen, RegenParams):

@@ -13,7 +13,7 @@ Modules: ``schema`` (JSON Schemas), ``encoding`` (JSON text), ``writer`` (the MC
 
 from __future__ import annotations
 
-from abs_mj.errors import CorruptLogError, LogFileError, TruncatedLogError
+from abs_mj.errors import CorruptLogError, LogFileError, RunLogError, TruncatedLogError
 from abs_mj.log.canio import McapCanReader, McapCanWriter
 from abs_mj.log.encoding import decode_measurement, dumps, encode_measurement
 from abs_mj.log.logger import McapLogger, model_file
@@ -31,6 +31,7 @@ __all__ = [
     "McapLogger",
     "Recovery",
     "RunLog",
+    "RunLogError",
     "TOPICS",
     "TruncatedLogError",
     "ZSTD_LEVEL",

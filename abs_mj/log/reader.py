@@ -35,16 +35,7 @@ from mcap.records import (
 )
 from mcap.stream_reader import StreamReader, get_chunk_data_stream
 
-from abs_mj.errors import CorruptLogError, LogFileError, TruncatedLogError
-
-
-class RunLogError(LogFileError):
-    """The file reads as MCAP but is not (or no longer) an abs-mj run log: metadata, a topic or a
-    field the commands need is missing or damaged. The message is ``<file>: <problem>``."""
-
-    def __init__(self, path: str, problem: str) -> None:
-        super().__init__(path, problem)
-        self.args = (f"{path}: {problem}",)
+from abs_mj.errors import CorruptLogError, LogFileError, RunLogError, TruncatedLogError
 
 
 def _short(value: Any, limit: int = 60) -> str:
