@@ -38,6 +38,8 @@ from typing import Any
 
 import numpy as np
 
+from abs_mj import scenario as scenario_mod
+
 ROOT = Path(__file__).resolve().parents[1]
 RUN_MAX_TIME_S = 0.5
 """sim.max_time_s of every generated scenario that does not set it on purpose [s]."""
@@ -285,19 +287,7 @@ def _ranges() -> dict[tuple[str, ...], tuple[float, float]]:
     return SCHEMA_RANGES
 
 
-SECTIONS = (
-    "vehicle",
-    "road",
-    "surfaces",
-    "tyre",
-    "aero",
-    "brakes",
-    "driver",
-    "controller",
-    "sim",
-    "metrics",
-    "can",
-)
+SECTIONS = scenario_mod.SECTIONS  # every section a scenario file may have
 SUBTABLES = (
     ("road", "friction"),
     ("road", "height"),
