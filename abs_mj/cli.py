@@ -515,7 +515,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "bench",
         help="benchmark every layer against bare mj_step (benchmarks/bench.py; "
-        "its options, e.g. --seconds 2 --repeat 3, pass through)",
+        "its options, e.g. --seconds 2 --repeat 3, pass through: abs-mj bench --help)",
+        add_help=False,  # --help is the benchmark's own, which lists its options
     )
     p.set_defaults(fn=_cmd_bench, rest=[])
     return parser

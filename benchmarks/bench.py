@@ -437,7 +437,7 @@ def row(label: str, wall: float, sim_s: float, dt: float, bare: float) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="abs-mj bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("--model", default="car", choices=("car", "quarter_rigid", "quarter_mauer"))
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per measurement")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many")

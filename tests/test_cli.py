@@ -81,3 +81,11 @@ def test_the_module_runs_as_the_command():
         [sys.executable, "-m", "abs_mj", "--version"], capture_output=True, text=True
     )
     assert out.returncode == 0 and out.stdout.strip() == f"abs-mj {__version__}"
+
+
+def test_bench_help_lists_the_benchmarks_options(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["bench", "--help"])
+    out = capsys.readouterr().out
+    assert exc.value.code == 0
+    assert out.startswith("usage: abs-mj bench") and "--seconds" in out and "--repeat" in out
