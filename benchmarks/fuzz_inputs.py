@@ -192,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         for st in fstats.values():
             finds.update(st.findings)
         if finds:
-            print("\n  accepted although unsafe (not exceptions; the issue's safety findings)")
+            print("\n  accepted although unsafe (not exceptions; frames a safe unit must refuse)")
             for k, n in finds.most_common():
                 print(f"  {n:6d}  {k}")
     n_sc = sum(n for (kd, _), n in tally.inputs.items() if kd == "scenario")

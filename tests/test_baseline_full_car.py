@@ -1,4 +1,4 @@
-"""Issue 3's full-car criterion for the project's own baseline controllers (rule_based, pi_slip,
+"""The full-car criterion for the project's own baseline controllers (rule_based, pi_slip,
 constant_slip): on all four wheels of the full car, with the preset a scenario resolves by
 default (``auto`` -> ``full_car``; no params passed), every one of them
 

@@ -1,6 +1,6 @@
 """Li 2020's controllers (msmes_afsmc, esa_afsmc, cosr_afsmc) on the full car, with the preset that
 ``controller.preset = "auto"`` resolves to there (``full_car``, controllers/li2020.py): no wheel
-lock above 15 km/h on the homogeneous surfaces, a stop on every scenario of the issue-3 matrix,
+lock above 15 km/h on the homogeneous surfaces, a stop on every scenario of the full-car matrix,
 split mu without a spin, and an ABS that stops shorter than locked wheels; the no-lock criterion
 also from 50 and 130 km/h (the 50 km/h wet stop locked the fronts before ``unscaled_release``)."""
 

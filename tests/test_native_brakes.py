@@ -323,7 +323,7 @@ def test_full_car_runs_identical(monkeypatch, name, controller):
 
 
 def test_a_run_without_the_library_says_so_once(pretend_native_missing):
-    """Issue 7: if the native part is missing, the run says so once (tyre forces and brakes alike)
+    """If the native part is missing, the run says so once (tyre forces and brakes alike)
     and goes on in Python, with the same result."""
     from abs_mj import scenarios
     from abs_mj.sim import Simulation
