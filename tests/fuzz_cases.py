@@ -1367,7 +1367,7 @@ class FrameStats:
     swallowed: Counter = field(default_factory=Counter)
     """handler_error counts of BusView.feed (exceptions it caught and counted)."""
     findings: Counter = field(default_factory=Counter)
-    """Accepted frames that the issue calls unsafe (FD frames taken as classic, FRESH=0
+    """Accepted frames that a safe unit must not accept (FD frames taken as classic, FRESH=0
     DECREASE)."""
 
     def add_exc(self, api: str, exc: BaseException, example: str) -> None:
@@ -1567,6 +1567,11 @@ def _msg(ident: int, data: bytes, ext: bool, rem: bool, err: bool, fd: bool, t: 
     )
 
 
+def _valid_msg(src: FrameSource, name: str, sig: Mapping[str, float], t: float) -> Any:
+    """A well-formed classic frame of DBC message ``name`` with ``sig``, received at ``t``."""
+    return _msg(src.codec.frame_id(name), src.valid(name, sig), False, False, False, False, t)
+
+
 @dataclass
 class FrameCase:
     category: str
@@ -1692,18 +1697,7 @@ def run_frame_case(fc: FrameCase, stats: FrameStats) -> None:
         for _ in range(2):
             for w, sig in cmds.items():
                 name = dbc.command_message(w)
-                hu.receive(
-                    _msg(
-                        src.codec.frame_id(name),
-                        src.valid(name, sig),
-                        False,
-                        False,
-                        False,
-                        False,
-                        t,
-                    ),
-                    t,
-                )
+                hu.receive(_valid_msg(src, name, sig, t), t)
                 stats.frames += 1
             _guard(stats, "HydraulicUnitNode.update", fc.label, hu.update, t, combine_due=True)
             t += 0.005
@@ -1718,32 +1712,10 @@ def run_frame_case(fc: FrameCase, stats: FrameStats) -> None:
             for w in dbc.WHEEL_KEYS:
                 name = dbc.command_message(w)
                 sig = _cmd_sig(dbc.KIND_TORQUE, nm=1500.0 if w == "fl" else 100.0)
-                hu.receive(
-                    _msg(
-                        src.codec.frame_id(name),
-                        src.valid(name, sig),
-                        False,
-                        False,
-                        False,
-                        False,
-                        t,
-                    ),
-                    t,
-                )
+                hu.receive(_valid_msg(src, name, sig, t), t)
                 pname = dbc.pressure_message(w)
                 psig = {"WHEEL_PRESSURE": 120.0 if w == "fl" else 0.0, "MASTER_PRESSURE": 150.0}
-                hu.receive(
-                    _msg(
-                        src.codec.frame_id(pname),
-                        src.valid(pname, psig),
-                        False,
-                        False,
-                        False,
-                        False,
-                        t,
-                    ),
-                    t,
-                )
+                hu.receive(_valid_msg(src, pname, psig, t), t)
                 stats.frames += 2
             _guard(stats, "HydraulicUnitNode.update", fc.label, hu.update, t, combine_due=True)
         stats.swallowed["HydraulicUnitNode.view"] += hu.view.counters["handler_error"]
@@ -1822,18 +1794,8 @@ def run_frame_case(fc: FrameCase, stats: FrameStats) -> None:
             )
             if i % 8 == 0:
                 pname = dbc.pressure_message(w)
-                hu.receive(
-                    _msg(
-                        src.codec.frame_id(pname),
-                        src.valid(pname, _random_signals(src.codec, pname, rng)),
-                        False,
-                        False,
-                        False,
-                        False,
-                        clock.t,
-                    ),
-                    clock.t,
-                )
+                psig = _random_signals(src.codec, pname, rng)
+                hu.receive(_valid_msg(src, pname, psig, clock.t), clock.t)
         else:
             ident, data, ext, rem, err, fd = src.next()
         t = clock.next()
