@@ -76,7 +76,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from abs_mj import scenarios
     from abs_mj.replay import build_simulation
 
-    scenario = scenarios.load(args.scenario)
+    # with --controller, the scenario is built once, after the controller is replaced
+    scenario = scenarios.load(args.scenario, validate=args.controller is None)
     if args.controller is not None:
         scenario = _with_controller(scenario, args.controller)
     observers = []
